@@ -6,8 +6,10 @@ exit status 2; a run whose flight faulted exits 1, an interrupted one 130, after
 """
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from imu_emulator.errors import ImuEmulatorError
 
@@ -160,13 +162,27 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_command(args.grid, dask=args.dask, out_dir=args.out)
 
 
+def _end_process(status: int) -> NoReturn:
+    """End the process now, without the interpreter's teardown: its garbage collection of
+    the objects numba and LLVM made took 0.2 s of a 4 s ``run`` (measured). Every file the
+    command wrote is closed by then; only the standard streams are left to flush."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` (default: the command line) and run the command; its exit status.
+    Called without ``argv``, as the installed command is, ``run`` ends the process itself."""
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        status = args.func(args)
     except ImuEmulatorError as exc:
         print(f"imu-emulator: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        status = EXIT_BAD_INPUT
+    if argv is None and args.command == "run":
+        _end_process(status)
+    return status
 
 
 if __name__ == "__main__":
