@@ -198,11 +198,11 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     lnav = Lnav(plan.path, gains, g)
     faults = _Faults(fdm, settings, scenario)
     plane = _LocalPlane(fdm, plan.hold)
-    recorder = TruthRecorder(fdm)
     roll_cmd = property_nodes(fdm, ("ap/roll-cmd-rad",))[0]
     steps = max(1, round(scenario.flight.rate_hz / GUIDANCE_HZ))
     dt = 1.0 / scenario.flight.rate_hz
     expected_s = plan.path.length_m / plan.tas_mps
+    recorder = TruthRecorder(fdm, expected_rows=round(1.1 * expected_s / dt))
     error = None
     next_report = 0.0
     try:
