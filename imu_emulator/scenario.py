@@ -131,6 +131,9 @@ class ImuConfig:
                        doc="base error model; explicit imu keys override it")
     rate_hz: float = spec(100.0, lo=1.0, hi=2000.0,
                           doc="IMU sample rate; must divide flight.rate_hz")
+    output_word: str = spec("float64", choices=("float32", "float64"),
+                            doc="precision of the increments the IMU outputs (remainder "
+                                "carried); every preset but perfect sets float32")
     mounting_urad: list = spec(_zeros(3), shape=(3,),
                                doc="IMU-to-body mounting error, small angles (roll, pitch, yaw)")
     gyro: GyroConfig = field(default_factory=GyroConfig)

@@ -119,8 +119,10 @@ def test_paper_presets_are_misalignment_only(preset, f):
     model = ImuModel.from_config(scenario.from_dict({"imu": {"preset": preset}}).imu)
     assert model.gyro.misalignment[0, 2] == f and model.gyro.misalignment[1, 2] == f
     assert not model.is_random
-    w, fb = _read(scenario.from_dict({"imu": {"preset": preset}}).imu, [0, 0, YAW_RATE],
-                  LEVEL_F)
+    assert scenario.from_dict({"imu": {"preset": preset}}).imu.output_word == "float32"
+    # the closed form on float64 words (the float32 words: test_float32_words_carry_...)
+    exact = scenario.from_dict({"imu": {"preset": preset, "output_word": "float64"}}).imu
+    w, fb = _read(exact, [0, 0, YAW_RATE], LEVEL_F)
     _assert_close(w, [f * YAW_RATE, f * YAW_RATE, YAW_RATE], YAW_RATE)
     _assert_close(fb, LEVEL_F, G0)
 
@@ -149,3 +151,29 @@ def test_consumer_mems_cross_axis_and_scale_factor_from_the_datasheet():
                                rtol=1e-15)
     np.testing.assert_allclose(model.g_sensitivity * G0, 0.1 * DEG_TO_RAD * np.eye(3),
                                rtol=1e-12)
+
+
+def test_float32_words_carry_their_remainder():
+    """The paper-mid preset outputs float32 words; the carried remainder keeps the running sum
+    of the words within half a float32 ulp of the running sum of the float64 increments."""
+    rng = np.random.default_rng(5)
+    n = 20_000
+    w_b = np.array([0.01, -0.02, YAW_RATE]) + 1e-3 * rng.normal(size=(n, 3))
+    f_b = np.array([0.3, -0.1, -G0]) + 0.05 * rng.normal(size=(n, 3))
+    ideal = ImuSamples(time_s=DT_S * np.arange(1, n + 1), dt_s=np.full(n, DT_S),
+                       dtheta_b=w_b * DT_S, dv_b=f_b * DT_S)
+    words_cfg = scenario.from_dict({"imu": {"preset": "paper-mid"}}).imu
+    assert words_cfg.output_word == "float32"
+    float64_cfg = scenario.from_dict({"imu": {"preset": "paper-mid",
+                                              "output_word": "float64"}}).imu
+    words = measure(ideal, ImuModel.from_config(words_cfg), 0)
+    exact = measure(ideal, ImuModel.from_config(float64_cfg), 0)
+    for got, want in ((words.dtheta_b, exact.dtheta_b), (words.dv_b, exact.dv_b)):
+        assert (got.astype(np.float32) == got).all()
+        # running sums in extended precision, so their own rounding stays far below an ulp
+        drift = np.abs(np.cumsum(got.astype(np.longdouble), axis=0)
+                       - np.cumsum(want.astype(np.longdouble), axis=0)).astype(float)
+        half_ulp = 0.5 * np.spacing(np.abs(got).astype(np.float32)).astype(float)
+        worst = np.unravel_index(np.argmax(drift - half_ulp), drift.shape)
+        assert (drift <= half_ulp * (1 + 1e-6)).all(), (
+            f"running-sum drift {drift[worst]:.3e} > half ulp {half_ulp[worst]:.3e} at {worst}")

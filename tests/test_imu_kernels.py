@@ -96,9 +96,21 @@ def _normals(stream: np.ndarray, count: int) -> np.ndarray:
     return z
 
 
-def _reference(det, dt, phi, sigma, rrw_step, white_step, lsb, streams):
+def _float32_words(inc: np.ndarray) -> np.ndarray:
+    """Rounding to float32 words with the remainder carried, a plain loop over the samples
+    (the recursion is sequential; the vector is over the three axes)."""
+    words, remainder = np.empty_like(inc), np.zeros(inc.shape[1])
+    for k in range(inc.shape[0]):
+        total = inc[k] + remainder
+        words[k] = total.astype(np.float32)
+        remainder = total - words[k]
+    return words
+
+
+def _reference(det, dt, phi, sigma, rrw_step, white_step, lsb, float32_words, streams):
     """The kernel's equations with whole-array NumPy: lfilter for the Gauss-Markov recursion,
-    cumsum for the random walk, cumulative rounding for quantization with carry."""
+    cumsum for the random walk, cumulative rounding for quantization with carry, then the
+    float32 output words."""
     n = det.shape[0]
     inc = det.copy()
     if np.any(sigma):
@@ -117,10 +129,11 @@ def _reference(det, dt, phi, sigma, rrw_step, white_step, lsb, streams):
         # carrying the residual makes the running sum of the output the rounded running sum
         total = lsb * np.round(np.cumsum(inc, axis=0) / lsb)
         inc = np.diff(np.vstack([np.zeros(3), total]), axis=0)
-    return inc
+    return _float32_words(inc) if float32_words else inc
 
 
-@pytest.mark.parametrize("terms", ["gm", "rrw", "white", "all", "all+quant", "quant"])
+@pytest.mark.parametrize("terms", ["gm", "rrw", "white", "all", "all+quant", "quant",
+                                   "all+words", "all+quant+words"])
 def test_sensor_kernel_matches_numpy(terms):
     rng = np.random.default_rng(21)
     n, dt = 5000, 0.01
@@ -128,14 +141,19 @@ def test_sensor_kernel_matches_numpy(terms):
     on = {name: use in (name, "all") for name in ("gm", "rrw", "white")}
     args = (rng.normal(scale=1e-3, size=(n, 3)), dt, np.exp(-dt / 5.0),
             np.array([1e-3, 2e-3, 5e-4]) * on["gm"], np.array([3e-4, 1e-4, 2e-4]) * on["rrw"],
-            np.array([1e-4, 3e-4, 2e-4]) * on["white"], 2e-4 if "quant" in terms else 0.0)
+            np.array([1e-4, 3e-4, 2e-4]) * on["white"], 2e-4 if "quant" in terms else 0.0,
+            "words" in terms)
     streams = np.stack([_state(s) for s in (1, 2, 3)])
     ref = _reference(*args, streams)
     out = np.empty((n, 3))
     _kernels.sensor_increments(*args, streams, out)
     delta = np.abs(out - ref)
-    worst = np.unravel_index(np.argmax(delta), delta.shape)
-    assert delta[worst] <= KERNEL_RTOL * np.abs(ref).max(), (
+    allowed = np.full(delta.shape, KERNEL_RTOL * np.abs(ref).max())
+    if "words" in terms:  # inputs a rounding apart may round to adjacent float32 words (the
+        # carried remainder moves that ulp to a later word)
+        allowed += float(np.spacing(np.float32(np.abs(ref).max())))
+    worst = np.unravel_index(np.argmax(delta - allowed), delta.shape)
+    assert (delta <= allowed).all(), (
         f"worst delta {delta[worst]:.3e} at sample {worst[0]}, axis {worst[1]}")
 
 
@@ -159,6 +177,6 @@ def test_batch_kernel_runs_are_the_single_kernel_on_their_streams():
     _kernels.batch_increments(det_g, det_a, dt, gyro, accel, streams.copy(), out_g, out_a)
     single = np.empty((n, 3))
     for run in (0, 4):
-        _kernels.sensor_increments(det_a, dt, 0.95, accel[0], accel[1], accel[2], 0.0,
+        _kernels.sensor_increments(det_a, dt, 0.95, accel[0], accel[1], accel[2], 0.0, False,
                                    streams[run, 3:6].copy(), single)
         assert single.tobytes() == out_a[run].tobytes()

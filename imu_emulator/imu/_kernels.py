@@ -72,9 +72,23 @@ def _quantize(out, lsb):
 
 
 @njit(cache=True, nogil=True)
-def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, streams, out):
+def to_float32_words(out):
+    """out[k] = float32(out[k] + r), then r <- out[k] + r - (the new out[k]): the output
+    register rounds to IEEE-754 single precision and keeps the remainder."""
+    residual = np.zeros(3)
+    for k in range(out.shape[0]):
+        for a in range(3):
+            total = out[k, a] + residual[a]
+            out[k, a] = np.float64(np.float32(total))
+            residual[a] = total - out[k, a]
+
+
+@njit(cache=True, nogil=True)
+def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, float32_words,
+                      streams, out):
     """One realization of one triad: its random processes added to the deterministic
-    increments, then quantized with the residual carried.
+    increments, then quantized and (if asked) rounded to float32 output words, each with its
+    residual carried.
 
     Per axis, with the bias processes at the interval boundaries (z: standard normals, each
     process from its own stream)::
@@ -83,7 +97,8 @@ def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, st
         b_rw[0] = 0,           b_rw[k+1] = b_rw[k] + K sqrt(dt) z
         inc[k]  = det[k] + (b_gm[k] + b_gm[k+1]) dt / 2 + (b_rw[k] + b_rw[k+1]) dt / 2
                   + N sqrt(dt) z
-        out[k]  = lsb round((inc[k] + r) / lsb),  then r <- inc[k] + r - out[k]
+        q[k]    = lsb round((inc[k] + r) / lsb),  then r <- inc[k] + r - q[k]
+        out[k]  = float32(q[k] + r32),            then r32 <- q[k] + r32 - out[k]  (float32)
 
     Each stream is drawn sample by sample, axes 0, 1, 2 in turn, one process per pass over
     the record; a stream whose coefficients are all zero is not drawn from.
@@ -96,6 +111,7 @@ def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, st
     rrw_step : (3,) K sqrt(dt) of the rate random walk.
     white_step : (3,) N sqrt(dt) of the white noise.
     lsb : quantum of the increment (0 = no quantization).
+    float32_words : round the output to IEEE-754 single precision (else float64 words).
     streams : (3, 4) uint64 xoshiro256** states of the GM, RRW and white streams; advanced.
     out : (n, 3) written in place.
     """
@@ -108,6 +124,8 @@ def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, st
         _add_white(out, white_step, streams[WHITE])
     if lsb > 0.0:
         _quantize(out, lsb)
+    if float32_words:
+        to_float32_words(out)
 
 
 @njit(cache=True, parallel=True)
@@ -118,13 +136,14 @@ def batch_increments(det_g, det_a, dt_s, gyro, accel, streams, out_g, out_a):
     ----------
     det_g, det_a : (n, 3) deterministic gyro and accel increments, shared by all runs.
     dt_s : interval length, s.
-    gyro, accel : (4, 3) rows gm_sigma, rrw_step, white_step, [gm_phi, lsb, 0] of a triad.
+    gyro, accel : (4, 3) rows gm_sigma, rrw_step, white_step, [gm_phi, lsb, float32_words]
+        of a triad (float32_words 1.0 or 0.0).
     streams : (runs, 6, 4) uint64 states, per run gyro GM, RRW, white then accel GM, RRW,
         white; advanced.
     out_g, out_a : (runs, n, 3) written in place.
     """
     for i in prange(streams.shape[0]):
         sensor_increments(det_g, dt_s, gyro[3, 0], gyro[0], gyro[1], gyro[2], gyro[3, 1],
-                          streams[i, 0:3], out_g[i])
+                          gyro[3, 2] != 0.0, streams[i, 0:3], out_g[i])
         sensor_increments(det_a, dt_s, accel[3, 0], accel[0], accel[1], accel[2], accel[3, 1],
-                          streams[i, 3:6], out_a[i])
+                          accel[3, 2] != 0.0, streams[i, 3:6], out_a[i])

@@ -22,6 +22,13 @@ Quantization (LSB q of the increment) carries its residual to the next interval,
 integrating sensor's counter does, so the summed output stays within q / 2 of the summed
 input at every sample: the error does not accumulate.
 
+Output words (``imu.output_word``): an IMU with float32 words emits each increment as an
+IEEE-754 single-precision float (as VectorNav's and Xsens's delta-theta / delta-v outputs
+do), rounded to nearest with the remainder carried to the next sample like the quantizer's, so
+the summed output stays within half a float32 ulp of the last increment (~3e-11 rad and
+~4e-9 m/s at 100 Hz in flight): far below every modelled error. The log stores the words in
+float64 fields exactly; their 29 zero mantissa bits compress away.
+
 Seeding ("trial(seed)" semantics): a realization is a pure function of one SeedSequence. Each
 random term draws from its own xoshiro256** stream (:mod:`imu_emulator.imu._random`), seeded
 by the child ``SeedSequence(entropy, spawn_key + (term,))`` of it (term indices
@@ -69,10 +76,12 @@ def _streams(source: np.random.SeedSequence | np.random.Generator) -> np.ndarray
 
 
 def _kernel_parameters(sensor: SensorModel, dt_s: float) -> np.ndarray:
-    """(4, 3) rows gm_sigma, rrw_step K sqrt(dt), white_step N sqrt(dt), [phi, lsb, 0]."""
+    """(4, 3) rows gm_sigma, rrw_step K sqrt(dt), white_step N sqrt(dt),
+    [phi, lsb, float32_words]."""
     return np.stack([sensor.bias_instability, sensor.rate_random_walk * np.sqrt(dt_s),
                      sensor.random_walk * np.sqrt(dt_s),
-                     [np.exp(-dt_s / sensor.bias_correlation_s), sensor.quantization, 0.0]])
+                     [np.exp(-dt_s / sensor.bias_correlation_s), sensor.quantization,
+                      float(sensor.float32_words)]])
 
 
 def _deterministic(ideal: ImuSamples, model: ImuModel, dt_s: float) -> tuple:

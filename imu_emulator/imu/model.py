@@ -57,6 +57,7 @@ class SensorModel:
     random_walk : (3,) white-noise root-PSD (ARW rad/sqrt(s), VRW m/s/sqrt(s)).
     rate_random_walk : (3,) root-PSD of the bias derivative, rad/s/sqrt(s) or m/s^2/sqrt(s).
     quantization : LSB of the increment, rad or m/s (0 = none).
+    float32_words : the increments leave the IMU as IEEE-754 single-precision words.
     """
 
     misalignment: np.ndarray
@@ -67,6 +68,7 @@ class SensorModel:
     random_walk: np.ndarray
     rate_random_walk: np.ndarray
     quantization: float
+    float32_words: bool
 
     @property
     def scale_misalignment(self) -> np.ndarray:
@@ -99,10 +101,11 @@ _ACCEL_KEYS = {
 }
 
 
-def _sensor(cfg: "GyroConfig | AccelConfig", keys: dict, quantization: float) -> SensorModel:
+def _sensor(cfg: "GyroConfig | AccelConfig", keys: dict, quantization: float,
+            output_word: str) -> SensorModel:
     arrays = {name: _si(getattr(cfg, key), unit) for name, (key, unit) in keys.items()}
     return SensorModel(**arrays, bias_correlation_s=cfg.bias_correlation_s,
-                       quantization=quantization)
+                       quantization=quantization, float32_words=output_word == "float32")
 
 
 @dataclass(frozen=True)
@@ -126,8 +129,10 @@ class ImuModel:
     @classmethod
     def from_config(cls, cfg: "ImuConfig") -> "ImuModel":
         """Convert a validated, preset-merged ``scenario.imu`` to SI."""
-        return cls(gyro=_sensor(cfg.gyro, _GYRO_KEYS, cfg.gyro.quantization_rad),
-                   accel=_sensor(cfg.accel, _ACCEL_KEYS, cfg.accel.quantization_mps),
+        return cls(gyro=_sensor(cfg.gyro, _GYRO_KEYS, cfg.gyro.quantization_rad,
+                                cfg.output_word),
+                   accel=_sensor(cfg.accel, _ACCEL_KEYS, cfg.accel.quantization_mps,
+                                 cfg.output_word),
                    g_sensitivity=_si(cfg.gyro.g_sensitivity_deg_h_g, DPHG_TO_RPS_PER_MPS2),
                    mounting_rad=_si(cfg.mounting_urad, URAD_TO_RAD))
 

@@ -70,12 +70,17 @@ _CONSUMER_MEMS = {
               "random_walk_mps_rh": _each_axis(300.0 * UG_RTHZ_TO_MPS_RTH)},
 }
 
+# Every preset but perfect outputs its increments as float32 words, as real units' digital
+# interfaces do (VectorNav VN-100/200/300 and Xsens MTi delta-theta / delta-v are IEEE-754
+# single precision); perfect keeps float64 words, error-free to the bit.
+_FLOAT32_WORDS = {"output_word": "float32"}
+
 PRESETS: dict[str, dict] = {
     "perfect": {},
-    "paper-high": _paper_class(1e-5),
-    "paper-mid": _paper_class(1e-4),
-    "paper-low": _paper_class(1e-3),
-    "navigation": _NAVIGATION,
-    "tactical": _TACTICAL,
-    "consumer-mems": _CONSUMER_MEMS,
+    "paper-high": {**_paper_class(1e-5), **_FLOAT32_WORDS},
+    "paper-mid": {**_paper_class(1e-4), **_FLOAT32_WORDS},
+    "paper-low": {**_paper_class(1e-3), **_FLOAT32_WORDS},
+    "navigation": {**_NAVIGATION, **_FLOAT32_WORDS},
+    "tactical": {**_TACTICAL, **_FLOAT32_WORDS},
+    "consumer-mems": {**_CONSUMER_MEMS, **_FLOAT32_WORDS},
 }

@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from imu_emulator.earth import geodetic_to_ecef
+from imu_emulator.imu._kernels import to_float32_words
 from imu_emulator.nav._kernels import navigate_run
 
 
@@ -46,12 +47,17 @@ def unit_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, out_g, out
 
 
 @njit(cache=True, parallel=True)
-def population_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, out_g, out_a):
+def population_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, float32_words,
+                          out_g, out_a):
     """:func:`unit_increments` of every run of a batch, each run its own unit: A_g, G_g, A_a
-    (runs, 3, 3), bg_dt, ba_dt (runs, 3), out_g, out_a (runs, n, 3)."""
+    (runs, 3, 3), bg_dt, ba_dt (runs, 3), out_g, out_a (runs, n, 3); then rounded to the
+    IMU's float32 output words (remainder carried) if ``float32_words``."""
     for r in prange(A_g.shape[0]):
         unit_increments(dtheta_b, dv_b, A_g[r], G_g[r], bg_dt[r], A_a[r], ba_dt[r], add,
                         out_g[r], out_a[r])
+        if float32_words:
+            to_float32_words(out_g[r])
+            to_float32_words(out_a[r])
 
 
 @njit(cache=True)
@@ -87,8 +93,8 @@ def outage_summary(state, rows, truth_r_e, C_en_rows, end_row, out):
 @njit(cache=True, parallel=True)
 def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta,
                        dv, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z,
-                       baro_r, cov_dt, out_idx, units, rows, truth_r_e, C_en_rows, end_row,
-                       chunks, out):
+                       baro_r, cov_dt, out_idx, units, float32_words, rows, truth_r_e,
+                       C_en_rows, end_row, chunks, out):
     """Navigate each run (:func:`imu_emulator.nav._kernels.navigate_run`, arguments as
     :func:`~imu_emulator.nav._kernels.navigate_runs` with one s0, aux0, gps_z and baro_z
     shared by every run) and keep only its :func:`outage_summary` in ``out`` (runs, 5).
@@ -96,7 +102,7 @@ def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_i
     ``units``: None navigates the runs' increments ``dtheta``, ``dv`` (runs, N, 3); else
     (A_g, G_g, bg_dt, A_a, ba_dt) with a leading runs axis, and run r navigates the
     :func:`unit_increments` of unit r over the perfect increments ``dtheta[0]``, ``dv[0]``
-    (1, N, 3), made as it goes.
+    (1, N, 3), made as it goes and rounded to float32 output words if ``float32_words``.
 
     The runs are split into ``chunks`` consecutive chunks run in parallel, each navigating
     its runs one after another into output rows (and increments) allocated once per chunk.
@@ -117,6 +123,9 @@ def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_i
                 A_g, G_g, bg_dt, A_a, ba_dt = units
                 unit_increments(dtheta[0], dv[0], A_g[r], G_g[r], bg_dt[r], A_a[r], ba_dt[r],
                                 False, th_r, dv_r)
+                if float32_words:
+                    to_float32_words(th_r)
+                    to_float32_words(dv_r)
                 navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
                              th_r, dv_r, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx,
                              baro_tau, baro_z, baro_r, cov_dt, out_idx, state, aux, p_diag,

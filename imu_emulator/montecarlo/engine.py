@@ -99,20 +99,26 @@ class Shared:
     C_en_rows: np.ndarray
 
     @property
+    def float32_words(self) -> bool:
+        """The IMU outputs float32 words (``imu.output_word``)."""
+        return self.scenario.imu.output_word == "float32"
+
+    @property
     def samples(self) -> int:
         """IMU samples per run."""
         return len(self.ideal)
 
 
 def _noise_only(model: ImuModel) -> ImuModel | None:
-    """The model's random processes alone (deterministic terms zeroed), None if it has none."""
+    """The model's random processes alone (deterministic terms zeroed, float64 words: the
+    words are rounded once the deterministic part is added), None if it has none."""
     if not model.is_random:
         return None
     zeros3 = np.zeros(3)
 
     def strip(sensor):
         return dataclasses.replace(sensor, misalignment=np.zeros((3, 3)), scale_factor=zeros3,
-                                   bias=zeros3)
+                                   bias=zeros3, float32_words=False)
 
     return ImuModel(gyro=strip(model.gyro), accel=strip(model.accel),
                     g_sensitivity=np.zeros((3, 3)), mounting_rad=zeros3)
@@ -196,7 +202,8 @@ def batch_imu(shared: Shared, runs: np.ndarray, models: list[ImuModel],
                 out=ImuSamples(ideal.time_s, ideal.dt_s, dtheta, dv))
     _kernels.population_increments(
         np.ascontiguousarray(ideal.dtheta_b), np.ascontiguousarray(ideal.dv_b),
-        *unit_matrices(shared, models), shared.noise_model is not None, dtheta, dv)
+        *unit_matrices(shared, models), shared.noise_model is not None,
+        shared.float32_words, dtheta, dv)
     return ImuSamples(ideal.time_s, ideal.dt_s, dtheta, dv)
 
 
@@ -274,9 +281,9 @@ def navigate_and_summarize(shared: Shared, runs: np.ndarray, models: list[ImuMod
     for i in SHARED_RUN_ARGS:  # the one initial state, GPS and baro draw of every run
         args[i] = args[i][0]
     summary = np.empty((len(runs), 5))
-    _kernels.navigate_summaries(*args, units, shared.rows, shared.truth_r_e, shared.C_en_rows,
-                                shared.end_row, min(len(runs), numba.get_num_threads()),
-                                summary)
+    _kernels.navigate_summaries(*args, units, shared.float32_words, shared.rows,
+                                shared.truth_r_e, shared.C_en_rows, shared.end_row,
+                                min(len(runs), numba.get_num_threads()), summary)
     worst = summary[:, 2].astype(np.int64)
     fields = dict(zip(RESULT_FIELDS, (
         summary[:, 0], summary[:, 1], shared.out_time_s[shared.rows][worst], summary[:, 3],
