@@ -55,6 +55,12 @@ class Lnav:
         self._next_event = 0
         self._prev: tuple[float, float] | None = None  # (time, along-path distance)
         self.cross_track_m = 0.0
+        # the gain terms of update(), evaluated once (13k updates a default flight)
+        self._k_chi = 2.0 * gains.damping * gains.natural_frequency_rps
+        intercept = gains.intercept_deg * math.pi / 180.0
+        self._wn_squared = gains.natural_frequency_rps**2
+        self._field_scale = intercept * 2.0 / math.pi  # k_e = wn^2 / (K_chi Vg) / this
+        self._intercept_2_pi = intercept * (2.0 / math.pi)
 
     def _locate(self, north: float, east: float) -> tuple[float, float, float]:
         """Project on the current element, moving on while past its end."""
@@ -96,14 +102,12 @@ class Lnav:
         self._emit(time_s, along)
         if along >= self.path.length_m:
             self.done = True
-        g = self.gains
         vg = max(math.hypot(v_north_mps, v_east_mps), 1.0)
         track = math.atan2(v_east_mps, v_north_mps)
-        k_chi = 2.0 * g.damping * g.natural_frequency_rps
-        intercept = g.intercept_deg * math.pi / 180.0
-        k_e = g.natural_frequency_rps**2 / (k_chi * vg) / (intercept * 2.0 / math.pi)
-        desired = path_course - intercept * (2.0 / math.pi) * math.atan(k_e * e)
-        lateral = (vg * vg * self._curvature_ahead(vg * g.lookahead_s)
+        k_chi = self._k_chi
+        k_e = self._wn_squared / (k_chi * vg) / self._field_scale
+        desired = path_course - self._intercept_2_pi * math.atan(k_e * e)
+        lateral = (vg * vg * self._curvature_ahead(vg * self.gains.lookahead_s)
                    + k_chi * vg * wrap_pi(desired - track))
         crab_cos = max(math.cos(track - heading_rad), 0.5)
         return math.atan(lateral / (self.g * crab_cos))

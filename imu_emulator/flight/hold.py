@@ -84,7 +84,9 @@ class HoldGeometry:
         r_e = earth.stack3(earth.geodetic_to_ecef(np.asarray(lat_rad, dtype=float),
                                                   np.asarray(lon_rad, dtype=float),
                                                   np.asarray(alt_m, dtype=float)))
-        ned = (r_e - r_fix) @ C_en  # rows: C_ne (r_e - r_fix)
+        # rows: C_ne (r_e - r_fix); einsum, not @: OpenBLAS threads took 0.1 s for this
+        # (n, 3) x (3, 3) product of a flight on a busy 2-core machine, einsum 6 ms
+        ned = np.einsum("...i,ij->...j", r_e - r_fix, C_en)
         return ned[..., 0], ned[..., 1]
 
     def geodetic(self, north_m: float, east_m: float) -> tuple[float, float]:

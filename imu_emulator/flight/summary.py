@@ -68,8 +68,9 @@ def flight_summary(flight: Flight) -> dict:
     in_hold = (t >= entry) & (t <= (exit_ if exit_ is not None else t[-1]))
     if not in_hold.any():
         return out
-    euler = quat_to_euler_stack(truth.q_nb[in_hold])
-    heading_rate = np.gradient(np.unwrap(quat_to_euler_stack(truth.q_nb)[:, 2]), t)
+    euler_all = quat_to_euler_stack(truth.q_nb)
+    euler = euler_all[in_hold]
+    heading_rate = np.gradient(np.unwrap(euler_all[:, 2]), t)
     in_turns = np.zeros_like(t, dtype=bool)
     for s in segments:
         if s.kind == "turn":
