@@ -9,6 +9,7 @@ Targets (issue 5): ratio <= 2.0 (stretch 1.3); log <= 30 MB per flight hour at 1
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -50,6 +51,8 @@ def main() -> None:
     print(f"  bare fdm.run() loop:  {best_bare:6.2f} s wall for {steps} steps")
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 2.0, stretch 1.3)")
     print(f"  log: {size_mb:.1f} MB = {size_mb / hours:.1f} MB per flight hour (target <= 30)")
+    print(f"  load average after:   {Path('/proc/loadavg').read_text().strip()}  ({os.cpu_count()} "
+          "cores; a busy machine inflates the ratio)")
 
 
 if __name__ == "__main__":
