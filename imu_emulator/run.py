@@ -84,7 +84,9 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResul
     with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,
                    epoch_utc=s.epoch_utc, versions=package_versions(),
                    imu_ros=s.record.imu_ros,
-                   imu_ros_hz=s.record.imu_ros_hz or None) as log:
+                   imu_ros_hz=s.record.imu_ros_hz or None,
+                   imu_samples_per_message=s.record.imu_samples_per_message,
+                   fix_hz=s.record.fix_hz) as log:
         try:
             _run_stages(s, log, result, clock, progress)
         except KeyboardInterrupt:

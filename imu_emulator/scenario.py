@@ -192,7 +192,11 @@ class RecordConfig:
     imu_ros: bool = spec(True, doc="also write /imu/ros as ROS 2 sensor_msgs/msg/Imu")
     imu_ros_hz: float = spec(10.0, lo=0.0, hi=1000.0,
                              doc="/imu/ros rate (block-mean rates); 0 = every IMU sample")
-    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, doc="rate of /truth/state and /truth/fix")
+    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, doc="rate of /truth/state")
+    fix_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0,
+                         doc="rate of /truth/fix and /nav/fix (map tracks)")
+    imu_samples_per_message: int = spec(10, lo=1, hi=1000,
+                                        doc="consecutive IMU samples in each /imu message")
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from imu_emulator.record import (
     package_versions,
     synthetic,
 )
+from imu_emulator.record.timebase import epoch_ns, log_time_ns
 from imu_emulator.record.writer import decimation_rows
 from imu_emulator.units import RAD_TO_DEG
 
@@ -74,6 +75,24 @@ def test_reader_returns_every_array_bit_for_bit(flight, written):
     np.testing.assert_allclose(log.gps.time_s, flight.gps.time_s, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("block", [1, 7, 15_000, 20_000])
+def test_imu_blocks_of_any_size_read_back_every_sample(flight, tmp_path, block):
+    """One message per sample, a short last block, one block, a block longer than the
+    record: the samples come back bit for bit, each message logged at its last sample."""
+    path = tmp_path / "imu.mcap"
+    with _writer(path, imu_samples_per_message=block) as log:
+        log.write_imu(flight.imu)
+    got = load(path)
+    for name in ("time_s", "dt_s", "dtheta_b", "dv_b"):
+        np.testing.assert_array_equal(getattr(got.imu, name), getattr(flight.imu, name))
+    n = len(flight.imu)
+    ends = np.minimum(np.arange(block, n + block, block), n) - 1
+    with open(path, "rb") as f:
+        log_ns = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=["/imu"])]
+    np.testing.assert_array_equal(log_ns, log_time_ns(time_s=flight.imu.time_s[ends],
+                                                      epoch_ns=epoch_ns(synthetic.EPOCH_UTC)))
+
+
 def test_reader_returns_events_metadata_and_counts(flight, written):
     log = load(written)
     flight_events = [e for e in log.events if not e.message.startswith("gps_")]
@@ -99,8 +118,11 @@ def test_info_lists_channels_counts_duration_and_scenario(flight, written):
     text = info(written)
     assert "complete" in text.splitlines()[0]
     assert f"duration: {DURATION_S:.3f} s" in text
-    imu_line = next(line for line in text.splitlines() if line.strip().startswith("/imu "))
-    assert f"{len(flight.imu)}" in imu_line and "imu_emulator.ImuSample" in imu_line
+    lines = text.splitlines()
+    at = next(k for k, line in enumerate(lines) if line.strip().startswith("/imu "))
+    messages = -(-len(flight.imu) // 10)  # blocks of the default 10 samples, the last partial
+    assert f" {messages} " in lines[at] and "imu_emulator.ImuSamples" in lines[at]
+    assert f"{len(flight.imu)} IMU samples" in lines[at + 1]
     assert 'name = "synthetic"' in text and "seed: 5" in text
 
 
@@ -231,6 +253,10 @@ def test_bad_inputs_are_one_line_errors(flight, tmp_path):
         _writer(tmp_path / "x.mcap", compression="gzip")
     with pytest.raises(LogError, match="imu_ros_hz"):
         _writer(tmp_path / "x.mcap", imu_ros_hz=0.0)
+    with pytest.raises(LogError, match="fix_hz"):
+        _writer(tmp_path / "x.mcap", fix_hz=-1.0)
+    with pytest.raises(LogError, match="imu_samples_per_message"):
+        _writer(tmp_path / "x.mcap", imu_samples_per_message=0)
     assert not (tmp_path / "x.mcap").exists()
     batch = ImuSamples(time_s=flight.imu.time_s, dt_s=flight.imu.dt_s,
                        dtheta_b=np.stack([flight.imu.dtheta_b] * 2),

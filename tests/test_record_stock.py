@@ -24,6 +24,8 @@ from imu_emulator.units import RAD_TO_DEG
 
 DURATION_S = 150.0  # 15000 IMU samples: /imu and /imu/ros span several chunks
 ANGLE_TOL_DEG = 1e-9  # our Euler angles against scipy's
+IMU_BLOCK = 7  # samples per /imu message: 15000 = 7 * 2142 + 6, so the last block is short
+FIX_HZ = 2.0  # /truth/fix and /nav/fix, decimated from the 10 Hz states
 
 STOCK_READER = r'''
 import json, sys
@@ -62,7 +64,9 @@ with open(path, "rb") as f:
 arrays = {}
 for topic, fields in columns.items():
     for name, values in fields.items():
-        if isinstance(values[0], (int, float, bool, list)):
+        if isinstance(values[0], list) and len({len(v) for v in values}) > 1:
+            arrays[topic + ":" + name] = np.concatenate([np.array(v) for v in values])
+        elif isinstance(values[0], (int, float, bool, list)):
             arrays[topic + ":" + name] = np.array(values)
     arrays[topic + ":log_time"] = np.array(log_times[topic], np.uint64)
 texts = {t: columns[t]["message"] for t in columns if "message" in columns[t]}
@@ -89,7 +93,7 @@ def stock(tmp_path_factory):
     flight = synthetic.flight(DURATION_S, seed=11, extra_names=("gyro_sf_x", "gyro_sf_y",
                                                                 "gyro_sf_z"))
     path = tmp / "flight.mcap"
-    synthetic.write_log(path, flight, seed=11)
+    synthetic.write_log(path, flight, seed=11, imu_samples_per_message=IMU_BLOCK, fix_hz=FIX_HZ)
     script = tmp / "stock_reader.py"
     script.write_text(STOCK_READER)
     done = subprocess.run([sys.executable, "-I", str(script), str(path), str(tmp / "out.npz")],
@@ -105,9 +109,10 @@ def test_the_stock_reader_imports_nothing_of_the_project(stock):
 
 def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
     flight, _, _, summary = stock
-    expected = {"/truth/state": 1500, "/truth/fix": 1500, "/imu": len(flight.imu),
+    fixes = int(DURATION_S * FIX_HZ)
+    expected = {"/truth/state": 1500, "/truth/fix": fixes, "/imu": -(-15000 // IMU_BLOCK),
                 "/imu/ros": len(flight.imu), "/gps/fix": len(flight.gps.time_s),
-                "/nav/state": len(flight.nav), "/nav/fix": len(flight.nav),
+                "/nav/state": len(flight.nav), "/nav/fix": fixes,
                 "/nav/error": len(flight.nav), "/nav/filter": len(flight.nav),
                 "/nav/innovation": len(flight.nav.innovation_time_s),
                 "/events": len(flight.events) + 2}
@@ -137,7 +142,8 @@ def test_imu_channels_hold_every_sample_bit_for_bit(stock):
         np.testing.assert_array_equal(arrays[f"/imu/ros:linear_acceleration.{axis}"],
                                       imu.dv_b[:, k] / imu.dt_s)
     log_time = log_time_ns(time_s=imu.time_s, epoch_ns=epoch_ns(synthetic.EPOCH_UTC))
-    np.testing.assert_array_equal(arrays["/imu:log_time"], log_time)
+    block_ends = np.minimum(np.arange(IMU_BLOCK, len(imu) + IMU_BLOCK, IMU_BLOCK), len(imu)) - 1
+    np.testing.assert_array_equal(arrays["/imu:log_time"], log_time[block_ends])
     stamp = (arrays["/imu/ros:header.stamp.sec"].astype(np.uint64) * np.uint64(10**9)
              + arrays["/imu/ros:header.stamp.nanosec"].astype(np.uint64))
     np.testing.assert_array_equal(stamp, log_time)
@@ -151,7 +157,10 @@ def test_truth_state_and_fix_match_the_decimated_truth(stock):
     np.testing.assert_array_equal(arrays["/truth/state:time_s"], truth.time_s[rows])
     np.testing.assert_array_equal(arrays["/truth/state:latitude_deg"],
                                   truth.lat_rad[rows] * RAD_TO_DEG)
-    np.testing.assert_array_equal(arrays["/truth/fix:longitude"], truth.lon_rad[rows] * RAD_TO_DEG)
+    fix_rows = rows[decimation_rows(truth.time_s[rows], 1.0 / flight.truth_hz, FIX_HZ)]
+    assert len(fix_rows) == int(DURATION_S * FIX_HZ)
+    np.testing.assert_array_equal(arrays["/truth/fix:longitude"],
+                                  truth.lon_rad[fix_rows] * RAD_TO_DEG)
     np.testing.assert_array_equal(arrays["/truth/state:velocity_east_mps"], truth.v_n[rows, 1])
     # attitude against scipy: q_nb scalar-first -> scipy's scalar-last, intrinsic z-y-x
     q = truth.q_nb[rows]
@@ -187,7 +196,9 @@ def test_nav_channels_match_the_solution_and_its_error(stock):
     flight, _, arrays, _ = stock
     nav = flight.nav
     np.testing.assert_array_equal(arrays["/nav/state:latitude_deg"], nav.lat_rad * RAD_TO_DEG)
-    np.testing.assert_array_equal(arrays["/nav/fix:altitude"], nav.alt_m)
+    fix = decimation_rows(nav.time_s, float(np.median(np.diff(nav.time_s))), FIX_HZ)
+    assert len(fix) == int(DURATION_S * FIX_HZ)
+    np.testing.assert_array_equal(arrays["/nav/fix:altitude"], nav.alt_m[fix])
     error = nav_error(nav, flight.truth, fix_lat_rad=synthetic.FIX_LAT_RAD,
                       fix_lon_rad=synthetic.FIX_LON_RAD,
                       inbound_course_rad=flight.inbound_course_rad)

@@ -20,7 +20,7 @@ from google.protobuf.timestamp_pb2 import Timestamp
 from . import wire
 from .schemas import FILTER_FIELD_NUMBERS, TRACK_MESSAGES, message_class
 from .timebase import NS_PER_S
-from .tracks import FilterTrack, double_fields
+from .tracks import FilterTrack, ImuTrack, double_fields
 
 _LOCATION_FIX_COVARIANCE_DIAGONAL_KNOWN = 2
 _TIMESTAMP_FIELD = 6  # foxglove.LocationFix.timestamp
@@ -91,6 +91,38 @@ def _decode_messages(name: str, payloads: list[bytes], extra_names: tuple[str, .
                                   np.float64).reshape(len(messages), m)
         columns["extra_names"] = extra_names
     return columns
+
+
+# ----------------------------------------------------------------------------- /imu sample blocks
+
+_IMU_FIELDS = double_fields(ImuTrack)
+_IMU_BYTES_PER_SAMPLE = 8 * len(_IMU_FIELDS)  # one double per field and sample
+
+
+@cache
+def imu_layout(samples: int) -> wire.FixedLayout:
+    """Payload layout of an ``imu_emulator.ImuSamples`` message of ``samples`` samples: each
+    field a packed repeated double, numbered from 1 in :class:`.tracks.ImuTrack` order."""
+    segments = []
+    for k, field in enumerate(_IMU_FIELDS):
+        segments += wire.packed_doubles_field(k + 1, field, samples)
+    return wire.FixedLayout(segments)
+
+
+def decode_imu(payloads: np.ndarray | Sequence[bytes]) -> dict[str, np.ndarray]:
+    """(n,) columns of ``imu_emulator.ImuSamples`` messages, the samples of consecutive
+    messages one after another: from (m, w) uint8 rows of one block size with numpy (a tag
+    and length take under 64 bytes a message, so the block size is w // 64), otherwise
+    message by message."""
+    if isinstance(payloads, np.ndarray) and len(payloads):
+        samples = payloads.shape[1] // _IMU_BYTES_PER_SAMPLE
+        columns = imu_layout(samples).unpack(payloads) if samples else None
+        if columns is not None:
+            return {name: columns[name].reshape(-1) for name in _IMU_FIELDS}
+    parse = message_class("ImuSamples").FromString
+    messages = [parse(bytes(p)) for p in payloads]
+    return {name: np.array([v for msg in messages for v in getattr(msg, name)], np.float64)
+            for name in _IMU_FIELDS}
 
 
 # ----------------------------------------------------------------------------- ROS 2 Imu (CDR)

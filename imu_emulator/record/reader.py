@@ -5,6 +5,7 @@ The file is read linearly (:func:`.container.scan`), so a log cut short by a cra
 disk still gives every chunk that is whole: :func:`load` then raises :class:`PartialLogError`
 saying what is missing, with the partial :class:`Log` attached. The project's fixed-width
 messages are decoded with numpy from the chunk bytes; the float64 values come back bit for bit.
+``/imu`` messages hold blocks of samples; :attr:`Log.imu` holds every sample.
 """
 
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ from . import payloads, tracks
 from .container import ChannelData, Scan, scan
 from .schemas import TRACK_MESSAGES
 from .timebase import epoch_ns, time_s_of
-from .tracks import ErrorTrack, FilterTrack, FixTrack, InnovationTrack, StateTrack
+from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
 
 TRACK_TOPICS: dict[str, tuple[str, str]] = {
     "/truth/state": ("truth_state", "NavState"),
@@ -28,7 +29,6 @@ TRACK_TOPICS: dict[str, tuple[str, str]] = {
     "/nav/error": ("nav_error", "NavError"),
     "/nav/filter": ("nav_filter", "NavFilter"),
     "/nav/innovation": ("nav_innovation", "NavInnovation"),
-    "/imu": ("imu", "ImuSample"),
 }
 """Topic -> (Log attribute, imu_emulator message) of the project's own channels."""
 
@@ -49,7 +49,7 @@ class Log:
     Attributes
     ----------
     truth_state, nav : ``/truth/state``, ``/nav/state`` rows.
-    imu : ``/imu`` as the IMU stage's value.
+    imu : every sample of ``/imu``, as the IMU stage's value.
     gps : ``/gps/fix`` rows.
     nav_error, nav_filter, nav_innovation : ``/nav/error``, ``/nav/filter``, ``/nav/innovation``.
     events : ``/events`` in time order (times to the nanosecond of the log time).
@@ -110,9 +110,9 @@ def _schema_name(result: Scan, data: ChannelData) -> str:
     return schema.name if schema is not None else ""
 
 
-def _track(result: Scan, channels: dict[str, ChannelData], topic: str, problems: list[str]
-           ) -> dict | None:
-    message = TRACK_TOPICS[topic][1]
+def _own_channel(result: Scan, channels: dict[str, ChannelData], topic: str, message: str,
+                 problems: list[str]) -> ChannelData | None:
+    """The topic's channel if it has messages of schema ``imu_emulator.<message>``."""
     data = channels.get(topic)
     if data is None or not data.pieces:
         return None
@@ -120,12 +120,46 @@ def _track(result: Scan, channels: dict[str, ChannelData], topic: str, problems:
         problems.append(f"{topic} has schema {_schema_name(result, data)!r}, "
                         f"not imu_emulator.{message}; not read")
         return None
+    return data
+
+
+def _track(result: Scan, channels: dict[str, ChannelData], topic: str, problems: list[str]
+           ) -> dict | None:
+    message = TRACK_TOPICS[topic][1]
+    data = _own_channel(result, channels, topic, message, problems)
+    if data is None:
+        return None
     _, rows = _messages(data)
     try:
         return payloads.decode_track(message, rows)
     except DecodeError as exc:
         problems.append(f"{topic}: undecodable message ({exc}); not read")
         return None
+
+
+def _imu_columns(data: ChannelData) -> dict[str, np.ndarray]:
+    """Every sample of the ``/imu`` blocks, piece by piece (a piece has one block size), in
+    time order."""
+    parts = [payloads.decode_imu(rows) for _, rows in data.pieces]
+    columns = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    if (np.diff(columns["time_s"]) < 0).any():
+        order = np.argsort(columns["time_s"], kind="stable")
+        columns = {name: values[order] for name, values in columns.items()}
+    return columns
+
+
+def _imu(result: Scan, channels: dict[str, ChannelData], problems: list[str]) -> ImuSamples:
+    data = _own_channel(result, channels, "/imu", "ImuSamples", problems)
+    try:
+        imu = ImuTrack(**_imu_columns(data)) if data is not None else tracks.empty(ImuTrack)
+    except DecodeError as exc:
+        problems.append(f"/imu: undecodable message ({exc}); not read")
+        imu = tracks.empty(ImuTrack)
+    return ImuSamples(time_s=imu.time_s, dt_s=imu.dt_s,
+                      dtheta_b=np.stack([imu.delta_theta_x_rad, imu.delta_theta_y_rad,
+                                         imu.delta_theta_z_rad], axis=-1),
+                      dv_b=np.stack([imu.delta_v_x_mps, imu.delta_v_y_mps, imu.delta_v_z_mps],
+                                    axis=-1))
 
 
 def _build(result: Scan, problems: list[str]) -> Log:
@@ -140,14 +174,9 @@ def _build(result: Scan, problems: list[str]) -> Log:
         columns = _track(result, channels, topic, problems)
         track_type = TRACK_MESSAGES[message]
         parts[attribute] = track_type(**columns) if columns else tracks.empty(track_type)
-    imu = parts.pop("imu")
     seed = scenario.get("seed")
     return Log(
-        imu=ImuSamples(time_s=imu.time_s, dt_s=imu.dt_s,
-                       dtheta_b=np.stack([imu.delta_theta_x_rad, imu.delta_theta_y_rad,
-                                          imu.delta_theta_z_rad], axis=1),
-                       dv_b=np.stack([imu.delta_v_x_mps, imu.delta_v_y_mps, imu.delta_v_z_mps],
-                                     axis=1)),
+        imu=_imu(result, channels, problems),
         gps=_fixes(channels.get("/gps/fix"), epoch, problems),
         events=_events(channels.get("/events"), epoch, problems),
         scenario_toml=scenario.get("toml", ""),
@@ -238,6 +267,10 @@ def info(path: str | Path) -> str:
             span = f"{first:10.3f} .. {last:10.3f}"
         rows.append(f"  {data.channel.topic:<17} {_schema_name(result, data):<26} "
                     f"{data.channel.message_encoding:<9} {data.count:>9}  {span}")
+        if (data.channel.topic == "/imu" and data.pieces
+                and _schema_name(result, data) == "imu_emulator.ImuSamples"):
+            samples = len(_imu_columns(data)["time_s"])
+            rows.append(f"  {'':<17} {f'{samples} IMU samples':>46}")
     duration = f"{max(spans) - min(spans):.3f} s" if spans else "no messages"
     versions = ", ".join(f"{k} {v}" for k, v in result.metadata.get("versions", {}).items())
     lines += [f"duration: {duration} (epoch {scenario.get('epoch_utc', 'unknown')})",

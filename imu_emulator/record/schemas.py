@@ -1,6 +1,6 @@
 """The log's schemas: the project's protobuf messages, built in code, and the well-known ones.
 
-``imu_emulator.NavState``, ``NavError``, ``ImuSample``, ``NavInnovation`` and ``NavFilter`` are
+``imu_emulator.NavState``, ``NavError``, ``ImuSamples``, ``NavInnovation`` and ``NavFilter`` are
 described by a ``FileDescriptorProto`` made here from the track dataclasses of :mod:`.tracks`
 (their field order is the field numbering) and turned into message classes with
 ``message_factory.GetMessageClass`` in a private descriptor pool (no generated ``_pb2``; FACTS.md).
@@ -34,7 +34,7 @@ PROTO_FILE = "imu_emulator/log.proto"
 TRACK_MESSAGES: dict[str, type] = {
     "NavState": StateTrack,
     "NavError": ErrorTrack,
-    "ImuSample": ImuTrack,
+    "ImuSamples": ImuTrack,
     "NavInnovation": InnovationTrack,
     "NavFilter": FilterTrack,
 }
@@ -95,7 +95,9 @@ def _field(name: str, number: int, field_type: int, label: int = _Field.LABEL_OP
 def _message(name: str, track_type: type) -> descriptor_pb2.DescriptorProto:
     doubles = double_fields(track_type)
     message = descriptor_pb2.DescriptorProto(name=name)
-    message.field.extend(_field(f, k + 1, _Field.TYPE_DOUBLE) for k, f in enumerate(doubles))
+    label = _Field.LABEL_REPEATED if track_type is ImuTrack else _Field.LABEL_OPTIONAL
+    message.field.extend(_field(f, k + 1, _Field.TYPE_DOUBLE, label)
+                         for k, f in enumerate(doubles))
     if track_type is FilterTrack:
         n = FILTER_FIELD_NUMBERS
         message.field.extend([

@@ -65,8 +65,10 @@ class ErrorTrack(_Rows):
 
 @dataclass(frozen=True)
 class ImuTrack(_Rows):
-    """``imu_emulator.ImuSample`` rows (``/imu``): one IMU increment each, sensor axes FRD.
-    Sample k covers ``[time_s - dt_s, time_s]``."""
+    """``imu_emulator.ImuSamples`` (``/imu``): one row per IMU increment, sensor axes FRD;
+    sample k covers ``[time_s - dt_s, time_s]``. Each message holds a block of consecutive
+    samples, every field a packed repeated double with one value per sample (as flight
+    recorders log high-rate IMU data in batches: PX4's ``sensor_gyro_fifo``)."""
 
     time_s: np.ndarray
     dt_s: np.ndarray

@@ -3,14 +3,15 @@
 Channels (the log contract of issues 2 and 5)::
 
     /truth/state    imu_emulator.NavState    truth decimated to record.truth_hz
-    /truth/fix      foxglove.LocationFix     the same rows
+    /truth/fix      foxglove.LocationFix     truth decimated to record.fix_hz (map tracks)
     /events         foxglove.Log             flight events, gps_withheld/restored, error:<reason>
-    /imu            imu_emulator.ImuSample   every IMU increment
+    /imu            imu_emulator.ImuSamples  every IMU increment, in blocks of
+                                             record.imu_samples_per_message
     /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, frame
                                              imu_frd), every sample or block means (imu_ros_hz)
     /gps/fix        foxglove.LocationFix     fixes that reach the filter
     /nav/state      imu_emulator.NavState    navigation output
-    /nav/fix        foxglove.LocationFix     the same rows, with the filter's covariance
+    /nav/fix        foxglove.LocationFix     nav at record.fix_hz, with the filter's covariance
     /nav/error      imu_emulator.NavError    nav minus truth at the nav times
     /nav/filter     imu_emulator.NavFilter   estimated sensor errors and sigmas
     /nav/innovation imu_emulator.NavInnovation  standardized GPS innovations
@@ -61,7 +62,7 @@ def package_versions() -> dict[str, str]:
 def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     state, fix = schemas.project_schema("NavState"), schemas.location_fix_schema()
     plan = [("/truth/state", state), ("/truth/fix", fix), ("/events", schemas.log_schema()),
-            ("/imu", schemas.project_schema("ImuSample"))]
+            ("/imu", schemas.project_schema("ImuSamples"))]
     if imu_ros:
         plan.append(("/imu/ros", schemas.ros2_imu_schema()))
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
@@ -118,18 +119,29 @@ class LogWriter:
     imu_ros : also write ``/imu/ros``.
     imu_ros_hz : rate of ``/imu/ros``; None for every IMU sample, else each message is the
         mean rate and specific force over ``round(imu_rate / imu_ros_hz)`` samples.
+    imu_samples_per_message : IMU samples in each ``/imu`` message (the last one may hold
+        fewer).
+    fix_hz : rate of ``/truth/fix`` and ``/nav/fix``; None for every row of ``/truth/state``
+        and ``/nav/state``.
     compression : chunk compression, ``"zstd"``, ``"lz4"`` or ``""``.
     """
 
     def __init__(self, path: str | Path, *, scenario_toml: str, seed: int, epoch_utc: str,
                  versions: dict[str, str], imu_ros: bool = True,
-                 imu_ros_hz: float | None = None, compression: str = "zstd"):
-        if imu_ros_hz is not None and not imu_ros_hz > 0.0:
-            raise LogError(f"imu_ros_hz = {imu_ros_hz}: must be > 0, or None for every sample")
+                 imu_ros_hz: float | None = None, imu_samples_per_message: int = 10,
+                 fix_hz: float | None = None, compression: str = "zstd"):
+        for name, rate in (("imu_ros_hz", imu_ros_hz), ("fix_hz", fix_hz)):
+            if rate is not None and not rate > 0.0:
+                raise LogError(f"{name} = {rate}: must be > 0, or None for every row")
+        if not (isinstance(imu_samples_per_message, int) and imu_samples_per_message >= 1):
+            raise LogError(f"imu_samples_per_message = {imu_samples_per_message!r}: must be an "
+                           "integer >= 1")
         if compression not in COMPRESSIONS:
             raise LogError(f"compression = {compression!r}: allowed {COMPRESSIONS}")
         self._epoch_ns = epoch_ns(epoch_utc)
         self._imu_ros_hz = imu_ros_hz
+        self._imu_block = imu_samples_per_message
+        self._fix_hz = fix_hz
         self._file = open(path, "wb")  # noqa: SIM115 (closed by close())
         self._closed = False
         self._error_written = False
@@ -173,27 +185,37 @@ class LogWriter:
     # ------------------------------------------------------------------------- stages
 
     def write_truth(self, truth: Truth, *, truth_hz: float) -> None:
-        """``/truth/state`` and ``/truth/fix``: the truth rows nearest to each 1/truth_hz tick."""
+        """``/truth/state`` and ``/truth/fix``: the truth rows nearest to each 1/truth_hz
+        (1/fix_hz) tick."""
         rows = decimation_rows(truth.time_s, truth.dt_s, truth_hz)
         t = truth.time_s[rows]
         columns = state_columns(t, truth.lat_rad[rows], truth.lon_rad[rows], truth.alt_m[rows],
                                 truth.v_n[rows], truth.q_nb[rows])
         self._fixed("/truth/state", payloads.track_layout("NavState"), columns, t)
-        self._location_fixes("/truth/fix", columns, None, t)
+        fix = self._fix_rows(t)
+        self._location_fixes("/truth/fix", _rows_of(columns, fix), None, t[fix])
 
     def write_events(self, events: Iterable[FlightEvent]) -> None:
         """``/events``: flight events (``error:*`` messages at ERROR level, others INFO)."""
         self._events([(e.time_s, e.message, "flight") for e in events])
 
     def write_imu(self, imu: ImuSamples) -> None:
-        """``/imu`` (and ``/imu/ros``): every sample of one IMU realization."""
+        """``/imu`` (and ``/imu/ros``): every sample of one IMU realization, in messages of
+        ``imu_samples_per_message`` consecutive samples, each logged at its last sample's time
+        (when a recorder has the block)."""
         if imu.runs != 1 or imu.dtheta_b.ndim != 2:
             raise LogError(f"a log holds one IMU realization; got a batch of {imu.runs} runs")
         columns = {"time_s": imu.time_s, "dt_s": imu.dt_s}
         for k, axis in enumerate("xyz"):
             columns[f"delta_theta_{axis}_rad"] = imu.dtheta_b[:, k]
             columns[f"delta_v_{axis}_mps"] = imu.dv_b[:, k]
-        self._fixed("/imu", payloads.track_layout("ImuSample"), columns, imu.time_s)
+        n, block = len(imu), self._imu_block
+        whole = n - n % block
+        for start, stop, size in ((0, whole, block), (whole, n, n - whole)):
+            if stop > start:
+                blocks = {k: v[start:stop].reshape(-1, size) for k, v in columns.items()}
+                self._fixed("/imu", payloads.imu_layout(size), blocks,
+                            imu.time_s[start + size - 1:stop:size])
         if "/imu/ros" in self._channels and len(imu):
             t, w_ib_b, f_b = imu.time_s, imu.w_ib_b, imu.f_b
             if self._imu_ros_hz is not None:
@@ -234,7 +256,8 @@ class LogWriter:
                           inbound_course_rad=inbound_course_rad)
         state = state_columns(t, nav.lat_rad, nav.lon_rad, nav.alt_m, nav.v_n, nav.q_nb)
         self._fixed("/nav/state", payloads.track_layout("NavState"), state, t)
-        self._location_fixes("/nav/fix", state, nav.sigma_r_n, t)
+        fix = self._fix_rows(t)
+        self._location_fixes("/nav/fix", _rows_of(state, fix), nav.sigma_r_n[fix], t[fix])
         self._fixed("/nav/error", payloads.track_layout("NavError"), vars(error), t)
         self._fixed("/nav/filter", payloads.track_layout("NavFilter", tuple(nav.extra_names)),
                     _filter_columns(nav), t)
@@ -271,6 +294,13 @@ class LogWriter:
         return {topic: counts[cid] for topic, cid in self._channels.items()}
 
     # ------------------------------------------------------------------------- records
+
+    def _fix_rows(self, time_s: np.ndarray) -> np.ndarray:
+        """Rows of a uniform state series kept for its LocationFix channel (all when the
+        series has fewer than two rows or no fix_hz is set)."""
+        if self._fix_hz is None or len(time_s) < 2:
+            return np.arange(len(time_s))
+        return decimation_rows(time_s, float(np.median(np.diff(time_s))), self._fix_hz)
 
     def _start(self, topic: str, time_s: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         """Channel id, log times and sequence numbers of the next len(time_s) messages."""
@@ -337,6 +367,10 @@ class LogWriter:
                                                 channel_id, seq, when, when) + body)
             sizes.append(len(records[-1]))
         self._commit("/events", b"".join(records), np.array(sizes), lt)
+
+
+def _rows_of(columns: dict[str, np.ndarray], rows: np.ndarray) -> dict[str, np.ndarray]:
+    return {name: values[rows] for name, values in columns.items()}
 
 
 def _filter_columns(nav: NavSolution) -> dict[str, np.ndarray]:
