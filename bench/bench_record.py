@@ -1,7 +1,8 @@
 """Benchmark: writing (and reading) the MCAP log of a 23-minute flight.
 
-Synthetic stage values of the default scenario's sizes (JSBSim truth at 200 Hz, IMU at 100 Hz,
-nav and truth channels at 10 Hz, GPS at 1 Hz) are written by ``LogWriter``; the same messages
+Synthetic stage values of the default scenario's sizes (JSBSim truth at 200 Hz, IMU at 100 Hz
+in float32 words, nav and truth channels at 10 Hz, map fixes at 1 Hz, GPS at 1 Hz) are written
+by ``LogWriter`` with the default record options; the same messages
 are then written one by one with the stock ``mcap.writer.Writer.add_message`` (payloads ready,
 so only the stock framing, chunking and compression are timed), in the same run, for the ratio.
 
@@ -20,6 +21,7 @@ from mcap.writer import Writer
 from imu_emulator.record import LogWriter, load, package_versions, synthetic
 
 FLIGHT_S = 23 * 60.0
+RUN_OPTIONS = {"fix_hz": 1.0}  # the default record.* keys LogWriter does not default to
 
 
 def _best(repeat: int, run) -> tuple[float, float]:
@@ -39,7 +41,7 @@ def _caller_seconds(path: Path, flight: synthetic.Flight) -> tuple[float, float]
     writer's thread, so a run's stages compute while the previous channel compresses."""
     inside = 0.0
     log = LogWriter(path, scenario_toml="", seed=1, epoch_utc=synthetic.EPOCH_UTC,
-                    versions=package_versions())
+                    versions=package_versions(), **RUN_OPTIONS)
     for call in (lambda: log.write_truth(flight.truth, truth_hz=flight.truth_hz),
                  lambda: log.write_events(flight.events), lambda: log.write_imu(flight.imu),
                  lambda: log.write_gps(flight.gps),
@@ -104,13 +106,13 @@ def main() -> None:
                                ("zstd, /imu/ros 10 Hz", {"imu_ros_hz": 10.0}),
                                ("lz4, with /imu/ros", {"compression": "lz4"})]:
             path = tmp / f"{len(results)}.mcap"
-            seconds = _best(args.repeat, lambda p=path, o=options: synthetic.write_log(p, flight,
-                                                                                     **o))
+            seconds = _best(args.repeat, lambda p=path, o=options: synthetic.write_log(
+                p, flight, **RUN_OPTIONS, **o))
             results[label] = (*seconds, path.stat().st_size,
                               sum(load(path).message_counts.values()))
         inside, closing = min((_caller_seconds(tmp / "caller.mcap", flight)
                                for _ in range(args.repeat)), key=sum)
-        synthetic.write_log(ours, flight)
+        synthetic.write_log(ours, flight, **RUN_OPTIONS)
         counts = load(ours).message_counts
         n_messages = sum(counts.values())
         stock_s, stock_cpu, stock_n = _stock_rewrite(ours, tmp / "stock.mcap")

@@ -45,13 +45,14 @@ def truth(duration_s: float, *, dt_s: float = 1.0 / 200.0) -> Truth:
 
 
 def imu(duration_s: float, rng: np.random.Generator, *, rate_hz: float = 100.0) -> ImuSamples:
-    """IMU increments at ``rate_hz`` with angle and velocity random walk."""
+    """IMU increments at ``rate_hz`` with angle and velocity random walk, as float32 words
+    (what the presets output)."""
     dt = 1.0 / rate_hz
     t = (np.arange(round(duration_s * rate_hz)) + 1) * dt
     w = np.stack([0.01 * np.sin(t / 7.0), 0.003 * np.cos(t / 3.0), 0.02 + 0.0 * t], axis=1)
     f = np.stack([0.2 * np.sin(t / 11.0), 0.1 * np.cos(t / 5.0), -9.81 + 0.0 * t], axis=1)
-    dtheta = w * dt + 2e-6 * rng.standard_normal(w.shape)
-    dv = f * dt + 5e-5 * rng.standard_normal(f.shape)
+    dtheta = (w * dt + 2e-6 * rng.standard_normal(w.shape)).astype(np.float32).astype(float)
+    dv = (f * dt + 5e-5 * rng.standard_normal(f.shape)).astype(np.float32).astype(float)
     return ImuSamples(time_s=t, dt_s=np.full_like(t, dt), dtheta_b=dtheta, dv_b=dv)
 
 
