@@ -13,6 +13,9 @@ $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	@# byte-compile the package as a non-editable install would: 40 ms less CPU per run where
+	@# PYTHONDONTWRITEBYTECODE keeps Python from caching it (Python still reads .pyc files)
+	$(PY) -m compileall -q imu_emulator analysis
 	touch $(STAMP)
 
 run: $(STAMP)

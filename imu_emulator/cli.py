@@ -14,6 +14,7 @@ from typing import NoReturn
 from imu_emulator.errors import ImuEmulatorError
 
 EXIT_BAD_INPUT = 2
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a command cut off by a pipe
 
 
 def _add_run(sub: argparse._SubParsersAction) -> None:
@@ -180,6 +181,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ImuEmulatorError as exc:
         print(f"imu-emulator: {exc}", file=sys.stderr)
         status = EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout went away (`imu-emulator info LOG | head`)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error at exit
+        status = EXIT_BROKEN_PIPE
     if argv is None and args.command == "run":
         _end_process(status)
     return status

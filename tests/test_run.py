@@ -140,6 +140,20 @@ def test_info_describes_a_log_and_a_cut_one(short_run, tmp_path, capsys):
     assert "PARTIAL: truncated" in capsys.readouterr().out.splitlines()[0]
 
 
+def test_info_into_a_closed_pipe_ends_quietly(short_run):
+    """`imu-emulator info LOG | head`: the reader is gone before the text is written."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # every write now fails with EPIPE
+    try:
+        done = subprocess.run([sys.executable, "-m", "imu_emulator.cli", "info",
+                               str(short_run / "short.mcap")], stdout=write_end,
+                              stderr=subprocess.PIPE, text=True, timeout=60, check=False)
+    finally:
+        os.close(write_end)
+    assert done.returncode == 141, done.stderr
+    assert done.stderr == ""
+
+
 def test_info_on_a_file_that_is_not_mcap_is_one_line(tmp_path, capsys):
     bogus = tmp_path / "bogus.mcap"
     bogus.write_text("not a log")
