@@ -1,10 +1,13 @@
-"""Per-row kernel of the truth assembly (numba): frames and attitude from JSBSim's ECI state.
+"""Per-row kernel of the truth assembly (numba): SI vectors, frames and attitude from the
+recorded JSBSim rows (ECI state in feet, Euler angles, rates, forces in lbf, mass in slugs).
 
 For each row, with ``x_e = R3(epa) x_i`` (JSBSim's Ti2ec):
 
     r_e = R3(epa) r_i  ->  (lat, lon, h)                    Groves eq. (2.113), by iteration
     v_e = R3(epa) (v_i - w_ie x r_i),  v_n = C_ne v_e      Groves eqs. (2.146), (2.150)
-    q_ib = q_ie(epa) q_en(lat, lon) q_nb                    q_nb from Groves eq. (2.39)
+    q_nb from JSBSim's Euler angles                         Groves eq. (2.39)
+    q_ib = q_ie(epa) q_en(lat, lon) q_nb
+    f_b = F_b / m                                           lbf / slug = ft / s^2
 
 Quaternion signs are made continuous along the rows (q and -q are the same rotation).
 """
@@ -13,6 +16,14 @@ import numpy as np
 from numba import njit
 
 from imu_emulator.earth import OMEGA_IE, ecef_to_geodetic
+from imu_emulator.rotations import euler_to_quat
+from imu_emulator.units import FT_TO_M
+
+# Rows converted to geodetic together: the Newton iteration of one row is a chain of
+# dependent sin, cos and atan2 calls, so one row at a time waits on each call's latency;
+# earth.ecef_to_geodetic over a block of rows overlaps them (264k rows: 100 -> 61 ms,
+# bit-identical, measured on this machine).
+GEODETIC_BLOCK_ROWS = 512
 
 
 @njit(cache=True)
@@ -25,55 +36,80 @@ def _hamilton(aw, ax, ay, az, bw, bx, by, bz):
 
 
 @njit(cache=True)
-def truth_frames(r_i, v_i, epa, q_nb):
-    """Geodetic position, NED velocity and body-to-ECI attitude of (n,) rows, without
-    allocating per row.
+def truth_frames(fast, columns, epa):
+    """Truth vectors of (n,) recorded rows, in one pass over the row table.
 
     Parameters
     ----------
-    r_i, v_i : (n, 3) ECI position (m) and inertial velocity (m/s).
+    fast : (n, m) recorded rows; ``columns`` gives where each quantity starts.
+    columns : (6,) first column of the ECI position (ft, x y z), ECI velocity (ft/s), Euler
+        angles (rad, roll pitch yaw), body rate w_ib_b (rad/s), total force (lbf, body x y z)
+        and mass (slug).
     epa : (n,) Earth rotation angle, rad.
-    q_nb : (n, 4) body-to-NED attitude (from JSBSim's Euler angles); its signs are made
-        continuous in place.
 
     Returns
     -------
+    r_i, v_i : (n, 3) ECI position (m) and inertial velocity (m/s).
+    w_ib_b, f_b : (n, 3) body rate (rad/s) and specific force (m/s^2).
     lat, lon, alt : (n,) rad, rad, m.
     v_n : (n, 3) Earth-relative velocity, NED, m/s.
+    q_nb : (n, 4) body-to-NED attitude, sign-continuous.
     q_ib : (n, 4) sign-continuous, ``q_ie(epa) q_en(lat, lon) q_nb`` with
         ``q_en = q_z(lon) q_y(-pi/2 - lat)`` (C_en = R_z(lon) R_y(-pi/2 - lat)).
     """
-    n = r_i.shape[0]
+    n = fast.shape[0]
+    c_r, c_v, c_euler, c_w, c_force, c_mass = columns
+    r_i, v_i, w_ib_b, f_b, v_n = (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
+                                  np.empty((n, 3)), np.empty((n, 3)))
     lat, lon, alt = np.empty(n), np.empty(n), np.empty(n)
-    v_n = np.empty((n, 3))
-    q_ib = np.empty((n, 4))
-    for k in range(n):
-        c, s = np.cos(epa[k]), np.sin(epa[k])
-        x, y, z = r_i[k, 0], r_i[k, 1], r_i[k, 2]
-        lat[k], lon[k], alt[k] = ecef_to_geodetic(c * x + s * y, -s * x + c * y, z)
-        vx = v_i[k, 0] + OMEGA_IE * y  # v_i - w_ie x r_i, w_ie along z
-        vy = v_i[k, 1] - OMEGA_IE * x
-        ex, ey, ez = c * vx + s * vy, -s * vx + c * vy, v_i[k, 2]
-        sl, cl, so, co = np.sin(lat[k]), np.cos(lat[k]), np.sin(lon[k]), np.cos(lon[k])
-        v_n[k, 0] = -sl * co * ex - sl * so * ey + cl * ez  # C_ne v_e
-        v_n[k, 1] = -so * ex + co * ey
-        v_n[k, 2] = -cl * co * ex - cl * so * ey - sl * ez
-        cz, sz = np.cos(0.5 * lon[k]), np.sin(0.5 * lon[k])
-        half = 0.5 * (-0.5 * np.pi - lat[k])
-        cy, sy = np.cos(half), np.sin(half)
-        ce, se = np.cos(0.5 * epa[k]), np.sin(0.5 * epa[k])
-        en = (cz * cy, -sz * sy, cz * sy, sz * cy)
-        ie_en = (ce * en[0] - se * en[3], ce * en[1] - se * en[2], ce * en[2] + se * en[1],
-                 ce * en[3] + se * en[0])
-        if k > 0 and (q_nb[k, 0] * q_nb[k - 1, 0] + q_nb[k, 1] * q_nb[k - 1, 1]
-                      + q_nb[k, 2] * q_nb[k - 1, 2] + q_nb[k, 3] * q_nb[k - 1, 3]) < 0.0:
-            q_nb[k] = -q_nb[k]
-        ib = _hamilton(ie_en[0], ie_en[1], ie_en[2], ie_en[3],
-                       q_nb[k, 0], q_nb[k, 1], q_nb[k, 2], q_nb[k, 3])
-        sign = 1.0
-        if k > 0 and (ib[0] * q_ib[k - 1, 0] + ib[1] * q_ib[k - 1, 1] + ib[2] * q_ib[k - 1, 2]
-                      + ib[3] * q_ib[k - 1, 3]) < 0.0:
-            sign = -1.0
-        for j in range(4):
-            q_ib[k, j] = sign * ib[j]
-    return lat, lon, alt, v_n, q_ib
+    q_nb, q_ib = np.empty((n, 4)), np.empty((n, 4))
+    block = GEODETIC_BLOCK_ROWS
+    x_e, y_e, z_e = np.empty(block), np.empty(block), np.empty(block)
+    cos_epa, sin_epa = np.empty(block), np.empty(block)
+    for k0 in range(0, n, block):
+        m = min(block, n - k0)
+        for j in range(m):
+            k = k0 + j
+            for i in range(3):
+                r_i[k, i] = fast[k, c_r + i] * FT_TO_M
+                v_i[k, i] = fast[k, c_v + i] * FT_TO_M
+                w_ib_b[k, i] = fast[k, c_w + i]
+                f_b[k, i] = fast[k, c_force + i] * FT_TO_M / fast[k, c_mass]
+            c, s = np.cos(epa[k]), np.sin(epa[k])
+            cos_epa[j], sin_epa[j] = c, s
+            x_e[j], y_e[j], z_e[j] = (c * r_i[k, 0] + s * r_i[k, 1],
+                                      -s * r_i[k, 0] + c * r_i[k, 1], r_i[k, 2])
+        lat[k0:k0 + m], lon[k0:k0 + m], alt[k0:k0 + m] = ecef_to_geodetic(x_e[:m], y_e[:m],
+                                                                          z_e[:m])
+        for j in range(m):
+            k = k0 + j
+            c, s = cos_epa[j], sin_epa[j]
+            x, y = r_i[k, 0], r_i[k, 1]
+            vx = v_i[k, 0] + OMEGA_IE * y  # v_i - w_ie x r_i, w_ie along z
+            vy = v_i[k, 1] - OMEGA_IE * x
+            ex, ey, ez = c * vx + s * vy, -s * vx + c * vy, v_i[k, 2]
+            sl, cl, so, co = np.sin(lat[k]), np.cos(lat[k]), np.sin(lon[k]), np.cos(lon[k])
+            v_n[k, 0] = -sl * co * ex - sl * so * ey + cl * ez  # C_ne v_e
+            v_n[k, 1] = -so * ex + co * ey
+            v_n[k, 2] = -cl * co * ex - cl * so * ey - sl * ez
+            q_nb[k] = euler_to_quat(fast[k, c_euler], fast[k, c_euler + 1],
+                                    fast[k, c_euler + 2])
+            if k > 0 and (q_nb[k, 0] * q_nb[k - 1, 0] + q_nb[k, 1] * q_nb[k - 1, 1]
+                          + q_nb[k, 2] * q_nb[k - 1, 2] + q_nb[k, 3] * q_nb[k - 1, 3]) < 0.0:
+                q_nb[k] = -q_nb[k]
+            cz, sz = np.cos(0.5 * lon[k]), np.sin(0.5 * lon[k])
+            half = 0.5 * (-0.5 * np.pi - lat[k])
+            cy, sy = np.cos(half), np.sin(half)
+            ce, se = np.cos(0.5 * epa[k]), np.sin(0.5 * epa[k])
+            en = (cz * cy, -sz * sy, cz * sy, sz * cy)
+            ie_en = (ce * en[0] - se * en[3], ce * en[1] - se * en[2], ce * en[2] + se * en[1],
+                     ce * en[3] + se * en[0])
+            ib = _hamilton(ie_en[0], ie_en[1], ie_en[2], ie_en[3],
+                           q_nb[k, 0], q_nb[k, 1], q_nb[k, 2], q_nb[k, 3])
+            sign = 1.0
+            if k > 0 and (ib[0] * q_ib[k - 1, 0] + ib[1] * q_ib[k - 1, 1]
+                          + ib[2] * q_ib[k - 1, 2] + ib[3] * q_ib[k - 1, 3]) < 0.0:
+                sign = -1.0
+            for i in range(4):
+                q_ib[k, i] = sign * ib[i]
+    return r_i, v_i, w_ib_b, f_b, lat, lon, alt, v_n, q_nb, q_ib

@@ -66,7 +66,6 @@ from imu_emulator import scenario as scenario_schema
 from imu_emulator.errors import FlightError
 from imu_emulator.flight._kernels import truth_frames
 from imu_emulator.flight.truth import Truth
-from imu_emulator.rotations import euler_to_quat_stack
 from imu_emulator.units import FT_TO_M, RAD_TO_DEG
 
 AUTOPILOT_XML_NAME = "holding_autopilot.xml"
@@ -96,6 +95,10 @@ SLOW_PROPERTIES = ("position/epa-rad", "atmosphere/pressure-altitude", "velociti
                    "velocities/vc-kts")
 COL = {name: i for i, name in enumerate(FAST_PROPERTIES)}
 SLOW_COL = {name: i + 1 for i, name in enumerate(SLOW_PROPERTIES)}  # column 0: row index
+# Where truth_frames finds each quantity in a fast row (x y z / roll pitch yaw follow).
+ROW_COLUMNS = np.array([COL[name] for name in (
+    "position/eci-x-ft", "velocities/eci-x-fps", "attitude/phi-rad", "velocities/pi-rad_sec",
+    "forces/fbx-total-lbs", "inertia/mass-slugs")], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -376,35 +379,21 @@ class TruthRecorder:
 def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: str) -> Truth:
     """Truth in SI from recorded rows (see :class:`TruthRecorder`).
 
-    The slow columns are interpolated linearly to the rows. The geodetic position, NED
-    velocity and ``q_ib = q_ie(epa) q_en(lat, lon) q_nb`` come from
-    :func:`imu_emulator.flight._kernels.truth_frames`; ``q_nb`` from JSBSim's Euler angles,
-    which are relative to the geodetic local frame (integrating the rates confirms it).
+    The slow columns are interpolated linearly to the rows. The SI vectors, the geodetic
+    position, NED velocity and ``q_ib = q_ie(epa) q_en(lat, lon) q_nb`` come from
+    :func:`imu_emulator.flight._kernels.truth_frames` in one pass over the rows; ``q_nb`` from
+    JSBSim's Euler angles, which are relative to the geodetic local frame (integrating the
+    rates confirms it).
     """
-    c = {name: fast[:, i] for name, i in COL.items()}
     rows = np.arange(fast.shape[0], dtype=float)
-    c |= {name: np.interp(rows, slow[:, 0], slow[:, i]) for name, i in SLOW_COL.items()}
-
-    def vec(*names: str, scale: float = 1.0) -> np.ndarray:
-        return fast[:, [COL[n] for n in names]] * scale  # C-contiguous
-
-    epa = np.ascontiguousarray(c["position/epa-rad"])
-    r_i = vec("position/eci-x-ft", "position/eci-y-ft", "position/eci-z-ft", scale=FT_TO_M)
-    v_i = vec("velocities/eci-x-fps", "velocities/eci-y-fps", "velocities/eci-z-fps",
-              scale=FT_TO_M)
-    q_nb = euler_to_quat_stack(np.ascontiguousarray(c["attitude/phi-rad"]),
-                               np.ascontiguousarray(c["attitude/theta-rad"]),
-                               np.ascontiguousarray(c["attitude/psi-rad"]))
-    lat, lon, alt, v_n, q_ib = truth_frames(r_i, v_i, epa, q_nb)
-    # lbf / slug = ft / s^2
-    f_b = vec("forces/fbx-total-lbs", "forces/fby-total-lbs", "forces/fbz-total-lbs",
-              scale=FT_TO_M) / c["inertia/mass-slugs"][:, None]
+    c = {name: np.interp(rows, slow[:, 0], slow[:, i]) for name, i in SLOW_COL.items()}
+    epa = c["position/epa-rad"]
+    r_i, v_i, w_ib_b, f_b, lat, lon, alt, v_n, q_nb, q_ib = truth_frames(
+        fast, ROW_COLUMNS, epa)
     return Truth(
         time_s=rows * dt_s,
         lat_rad=lat, lon_rad=lon, alt_m=alt, v_n=v_n, q_nb=q_nb, r_i=r_i, v_i=v_i, q_ib=q_ib,
-        epa_rad=epa,
-        w_ib_b=vec("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec"),
-        f_b=np.ascontiguousarray(f_b),
+        epa_rad=epa, w_ib_b=w_ib_b, f_b=f_b,
         pressure_altitude_m=c["atmosphere/pressure-altitude"] * FT_TO_M,
         tas_mps=c["velocities/vtrue-fps"] * FT_TO_M,
         kias=c["velocities/vc-kts"],
