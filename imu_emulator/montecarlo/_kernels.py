@@ -11,26 +11,30 @@ import numpy as np
 from numba import njit, prange
 
 from imu_emulator.earth import geodetic_to_ecef
-from imu_emulator.imu._kernels import to_float32_words
 from imu_emulator.nav._kernels import navigate_run
 
 
 @njit(cache=True)
-def unit_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, out_g, out_a):
+def unit_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, float32_words, out_g,
+                    out_a):
     """The deterministic IMU increments of one unit::
 
         out_g[k] (+)= A_g dtheta_b[k] + G_g dv_b[k] + bg_dt
         out_a[k] (+)= A_a dv_b[k] + ba_dt
 
-    with A = (I + S + M) C_sb, G_g = G C_sb and b dt (:mod:`imu_emulator.imu.model`).
+    with A = (I + S + M) C_sb, G_g = G C_sb and b dt (:mod:`imu_emulator.imu.model`), then
+    if ``float32_words`` rounded to float32 output words with the remainder carried, in the
+    same pass (as :func:`imu_emulator.imu._kernels.to_float32_words`).
 
     Parameters
     ----------
     dtheta_b, dv_b : (n, 3) perfect increments.
     A_g, G_g, A_a : (3, 3); bg_dt, ba_dt : (3,).
     add : True adds to what ``out_g``, ``out_a`` hold (the run's random part), False writes.
+    float32_words : the IMU outputs float32 words.
     out_g, out_a : (n, 3), written in place.
     """
+    residual_g, residual_a = np.zeros(3), np.zeros(3)
     for k in range(dtheta_b.shape[0]):
         for i in range(3):
             g = bg_dt[i]
@@ -39,11 +43,14 @@ def unit_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, out_g, out
                 g += A_g[i, j] * dtheta_b[k, j] + G_g[i, j] * dv_b[k, j]
                 a += A_a[i, j] * dv_b[k, j]
             if add:
-                out_g[k, i] += g
-                out_a[k, i] += a
-            else:
-                out_g[k, i] = g
-                out_a[k, i] = a
+                g += out_g[k, i]
+                a += out_a[k, i]
+            if float32_words:
+                total_g, total_a = g + residual_g[i], a + residual_a[i]
+                g, a = np.float64(np.float32(total_g)), np.float64(np.float32(total_a))
+                residual_g[i], residual_a[i] = total_g - g, total_a - a
+            out_g[k, i] = g
+            out_a[k, i] = a
 
 
 @njit(cache=True, parallel=True)
@@ -54,10 +61,7 @@ def population_increments(dtheta_b, dv_b, A_g, G_g, bg_dt, A_a, ba_dt, add, floa
     IMU's float32 output words (remainder carried) if ``float32_words``."""
     for r in prange(A_g.shape[0]):
         unit_increments(dtheta_b, dv_b, A_g[r], G_g[r], bg_dt[r], A_a[r], ba_dt[r], add,
-                        out_g[r], out_a[r])
-        if float32_words:
-            to_float32_words(out_g[r])
-            to_float32_words(out_a[r])
+                        float32_words, out_g[r], out_a[r])
 
 
 @njit(cache=True)
@@ -122,10 +126,7 @@ def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_i
             if units is not None:
                 A_g, G_g, bg_dt, A_a, ba_dt = units
                 unit_increments(dtheta[0], dv[0], A_g[r], G_g[r], bg_dt[r], A_a[r], ba_dt[r],
-                                False, th_r, dv_r)
-                if float32_words:
-                    to_float32_words(th_r)
-                    to_float32_words(dv_r)
+                                False, float32_words, th_r, dv_r)
                 navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
                              th_r, dv_r, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx,
                              baro_tau, baro_z, baro_r, cov_dt, out_idx, state, aux, p_diag,
