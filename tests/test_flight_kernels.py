@@ -1,10 +1,10 @@
-"""flight._kernels.truth_frames against NumPy/scipy references."""
+"""flight._kernels.truth_frames and local_ne against NumPy/scipy references."""
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from imu_emulator import earth
-from imu_emulator.flight._kernels import GEODETIC_BLOCK_ROWS, truth_frames
+from imu_emulator.flight._kernels import GEODETIC_BLOCK_ROWS, local_ne, truth_frames
 from imu_emulator.flight.fdm import COL, FAST_PROPERTIES, ROW_COLUMNS
 from imu_emulator.rotations import euler_to_quat_stack
 from imu_emulator.units import FT_TO_M
@@ -14,6 +14,7 @@ ANGLE_TOL_RAD = 1e-12
 HEIGHT_TOL_M = 1e-6
 VELOCITY_TOL_MPS = 1e-9
 SPECIFIC_FORCE_TOL_MPS2 = 1e-12
+PLANE_TOL_M = 1e-8
 
 
 def rows(seed: int = 0):
@@ -89,3 +90,22 @@ def test_truth_frames_against_numpy_and_scipy():
     # the wraps of yaw did flip the raw quaternion: the sign handling was exercised
     raw = euler_to_quat_stack(*(euler[:, i].copy() for i in range(3)))
     assert (np.einsum("ij,ij->i", raw[1:], raw[:-1]) < 0.0).any()
+
+
+def test_local_ne_against_numpy():
+    """n = C_ne (r_e - r_fix) with NumPy; a point one metre north and one east of the fix at
+    its altitude lies at (1, 1) to second order (the plane is tangent there)."""
+    lat, lon, alt, *_ = rows(2)
+    fix_lat, fix_lon, fix_alt = lat[0], lon[0], alt[0]
+    r_fix = np.array(earth.geodetic_to_ecef(fix_lat, fix_lon, fix_alt))
+    C_en = earth.C_en(np.array(fix_lat), np.array(fix_lon))
+    north, east = local_ne(lat, lon, alt, r_fix, C_en)
+    r_e = earth.stack3(earth.geodetic_to_ecef(lat, lon, alt))
+    ned = (r_e - r_fix) @ C_en
+    np.testing.assert_allclose(north, ned[:, 0], atol=PLANE_TOL_M)
+    np.testing.assert_allclose(east, ned[:, 1], atol=PLANE_TOL_M)
+    r_n, r_e_m = earth.radii_of_curvature(fix_lat)
+    one_m = local_ne(np.array([fix_lat + 1.0 / (r_n + fix_alt)]),
+                     np.array([fix_lon + 1.0 / ((r_e_m + fix_alt) * np.cos(fix_lat))]),
+                     np.array([fix_alt]), r_fix, C_en)
+    np.testing.assert_allclose(np.ravel(one_m), [1.0, 1.0], atol=1e-6)

@@ -1,5 +1,6 @@
-"""Per-row kernel of the truth assembly (numba): SI vectors, frames and attitude from the
-recorded JSBSim rows (ECI state in feet, Euler angles, rates, forces in lbf, mass in slugs).
+"""Per-row kernels of the flight (numba). The truth assembly: SI vectors, frames and attitude
+from the recorded JSBSim rows (ECI state in feet, Euler angles, rates, forces in lbf, mass in
+slugs).
 
 For each row, with ``x_e = R3(epa) x_i`` (JSBSim's Ti2ec):
 
@@ -10,12 +11,14 @@ For each row, with ``x_e = R3(epa) x_i`` (JSBSim's Ti2ec):
     f_b = F_b / m                                           lbf / slug = ft / s^2
 
 Quaternion signs are made continuous along the rows (q and -q are the same rotation).
+
+And the flight report's positions in the fix's tangent plane (:func:`local_ne`).
 """
 
 import numpy as np
 from numba import njit
 
-from imu_emulator.earth import OMEGA_IE, ecef_to_geodetic
+from imu_emulator.earth import OMEGA_IE, ecef_to_geodetic, geodetic_to_ecef
 from imu_emulator.rotations import euler_to_quat
 from imu_emulator.units import FT_TO_M
 
@@ -113,3 +116,28 @@ def truth_frames(fast, columns, epa):
             for i in range(4):
                 q_ib[k, i] = sign * ib[i]
     return r_i, v_i, w_ib_b, f_b, lat, lon, alt, v_n, q_nb, q_ib
+
+
+@njit(cache=True)
+def local_ne(lat, lon, alt, r_fix, C_en):
+    """North and east of (n,) geodetic positions in a fix's tangent plane, row by row:
+    ``n = C_ne (r_e - r_fix)``, first two components (Groves eq. 2.112 for ``r_e``).
+
+    Parameters
+    ----------
+    lat, lon, alt : (n,) rad, rad, m.
+    r_fix : (3,) ECEF position of the fix, m.
+    C_en : (3, 3) NED-to-ECEF DCM at the fix.
+
+    Returns
+    -------
+    north, east : (n,) m.
+    """
+    n = lat.shape[0]
+    north, east = np.empty(n), np.empty(n)
+    for k in range(n):
+        x, y, z = geodetic_to_ecef(lat[k], lon[k], alt[k])
+        dx, dy, dz = x - r_fix[0], y - r_fix[1], z - r_fix[2]
+        north[k] = dx * C_en[0, 0] + dy * C_en[1, 0] + dz * C_en[2, 0]
+        east[k] = dx * C_en[0, 1] + dy * C_en[1, 1] + dz * C_en[2, 1]
+    return north, east

@@ -65,8 +65,10 @@ def flight_summary(flight: Flight) -> dict:
     out["cycles_flown"] = sum(1 for s in segments if s.number % 4 == 0 and s.complete)
     if entry is None:
         return out
-    in_hold = (t >= entry) & (t <= (exit_ if exit_ is not None else t[-1]))
-    if not in_hold.any():
+    # the rows entry <= t <= exit, and each turn's start <= t < end, as slices (t increases)
+    in_hold = slice(np.searchsorted(t, entry, "left"),
+                    np.searchsorted(t, exit_ if exit_ is not None else t[-1], "right"))
+    if in_hold.stop <= in_hold.start:
         return out
     euler_all = quat_to_euler_stack(truth.q_nb)
     euler = euler_all[in_hold]
@@ -74,7 +76,8 @@ def flight_summary(flight: Flight) -> dict:
     in_turns = np.zeros_like(t, dtype=bool)
     for s in segments:
         if s.kind == "turn":
-            in_turns |= (t >= s.start_s) & (t < s.end_s)
+            start, end = np.searchsorted(t, (s.start_s, s.end_s), "left")
+            in_turns[start:end] = True
     north, east = hold.local_ne(truth.lat_rad[in_hold], truth.lon_rad[in_hold],
                                 truth.alt_m[in_hold])
     cross = hold.cross_track_m(north, east)
