@@ -110,18 +110,30 @@ def truth_at(truth: Truth, time_s: np.ndarray) -> tuple[np.ndarray, ...]:
     """Truth interpolated at ``time_s`` (linear between rows; quaternions sign-aligned row to
     row, blended, then normalised: exact at the rows, O(w dt)^2 between them).
 
+    Only the two rows around each time are read: ``np.interp`` on them gives the values it
+    gives on all rows (the same bracketing rows, the same formula), at O(k) instead of O(n).
+
     Returns lat_rad (k,), lon_rad (k,), alt_m (k,), v_n (k, 3), q_nb (k, 4), w_ib_b (k, 3).
     """
     t = truth.time_s
+    last = t.shape[0] - 1
+    below = np.clip(np.searchsorted(t, time_s, "right") - 1, 0, max(last - 1, 0))
+    rows = np.union1d(below, np.minimum(below + 1, last))
+    t_rows = t[rows]
 
     def lerp(column: np.ndarray) -> np.ndarray:
-        return np.stack([np.interp(time_s, t, c) for c in column.T], axis=-1)
+        return np.stack([np.interp(time_s, t_rows, c) for c in column.T], axis=-1)
 
-    flips = np.sign(np.sum(truth.q_nb[1:] * truth.q_nb[:-1], axis=1))
-    q = lerp(truth.q_nb * np.concatenate([[1.0], np.cumprod(flips)])[:, None])
+    # align each row with the one before it where they are neighbours in the truth; the
+    # Truth contract keeps q_nb sign-continuous, so these factors are 1 for a flown truth
+    q_rows = truth.q_nb[rows]
+    flips = np.where(np.diff(rows) == 1, np.sign(np.sum(q_rows[1:] * q_rows[:-1], axis=1)), 1.0)
+    q = lerp(q_rows * np.concatenate([[1.0], np.cumprod(flips)])[:, None])
     q /= np.linalg.norm(q, axis=1)[:, None]
-    return (np.interp(time_s, t, truth.lat_rad), np.interp(time_s, t, truth.lon_rad),
-            np.interp(time_s, t, truth.alt_m), lerp(truth.v_n), q, lerp(truth.w_ib_b))
+    return (np.interp(time_s, t_rows, truth.lat_rad[rows]),
+            np.interp(time_s, t_rows, truth.lon_rad[rows]),
+            np.interp(time_s, t_rows, truth.alt_m[rows]), lerp(truth.v_n[rows]), q,
+            lerp(truth.w_ib_b[rows]))
 
 
 def antenna_position_velocity(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,

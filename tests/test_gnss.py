@@ -140,3 +140,24 @@ def test_same_seed_same_fixes(flight):
     assert_array_equal(a.lat_rad, b.lat_rad)
     assert_array_equal(a.v_n, b.v_n)
     assert not np.array_equal(a.lat_rad, c.lat_rad)
+
+
+def test_truth_at_matches_interpolation_over_all_rows(flight):
+    """truth_at reads only the rows around each time; np.interp over every row (sign-aligned
+    quaternions, normalised) gives the same values, between rows, on them and outside."""
+    truth = flight.truth
+    rng = np.random.default_rng(3)
+    t = np.concatenate([rng.uniform(-1.0, truth.time_s[-1] + 1.0, 400), truth.time_s[::97],
+                        truth.time_s[[0, -1]]])
+
+    def all_rows(column: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(t, truth.time_s, c) for c in column.T], axis=-1)
+
+    q = all_rows(truth.q_nb)
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    reference = (*(np.interp(t, truth.time_s, c) for c in (truth.lat_rad, truth.lon_rad,
+                                                           truth.alt_m)),
+                 all_rows(truth.v_n), q, all_rows(truth.w_ib_b))
+    assert (np.einsum("ij,ij->i", truth.q_nb[1:], truth.q_nb[:-1]) > 0.0).all()
+    for mine, ref in zip(truth_at(truth, t), reference, strict=True):
+        assert_array_equal(mine, ref)
