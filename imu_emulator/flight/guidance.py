@@ -61,25 +61,28 @@ class Lnav:
         self._wn_squared = gains.natural_frequency_rps**2
         self._field_scale = intercept * 2.0 / math.pi  # k_e = wn^2 / (K_chi Vg) / this
         self._intercept_2_pi = intercept * (2.0 / math.pi)
+        # the path's element lengths and curvatures (properties of an Arc), read once
+        self._lengths_m = tuple(el.length_m for el in path.elements)
+        self._curvatures_per_m = tuple(el.curvature_per_m for el in path.elements)
+        self._length_m = path.length_m
 
     def _locate(self, north: float, east: float) -> tuple[float, float, float]:
         """Project on the current element, moving on while past its end."""
-        elements = self.path.elements
+        elements, lengths = self.path.elements, self._lengths_m
         while True:
-            el = elements[self.index]
-            s, e, course = el.project(north, east, self.s_local)
-            if s < el.length_m or self.index == len(elements) - 1:
+            s, e, course = elements[self.index].project(north, east, self.s_local)
+            if s < lengths[self.index] or self.index == len(elements) - 1:
                 return s, e, course
             self.index += 1
             self.s_local = 0.0
 
     def _curvature_ahead(self, distance_m: float) -> float:
-        elements, starts = self.path.elements, self.path.starts_m
+        curvatures, starts = self._curvatures_per_m, self.path.starts_m
         target = starts[self.index] + self.s_local + distance_m
         i = self.index
-        while i + 1 < len(elements) and starts[i + 1] <= target:
+        while i + 1 < len(curvatures) and starts[i + 1] <= target:
             i += 1
-        return elements[i].curvature_per_m
+        return curvatures[i]
 
     def _emit(self, time_s: float, along_m: float) -> None:
         events = self.path.events
@@ -100,7 +103,7 @@ class Lnav:
         self.cross_track_m = e
         along = self.path.starts_m[self.index] + s
         self._emit(time_s, along)
-        if along >= self.path.length_m:
+        if along >= self._length_m:
             self.done = True
         vg = max(math.hypot(v_north_mps, v_east_mps), 1.0)
         track = math.atan2(v_east_mps, v_north_mps)

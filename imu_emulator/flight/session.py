@@ -154,9 +154,11 @@ class _LocalPlane:
     axes."""
 
     def __init__(self, fdm: jsbsim.FGFDMExec, hold: HoldGeometry) -> None:
-        self._r_fix = earth.geodetic_to_ecef(hold.fix_lat_rad, hold.fix_lon_rad, hold.fix_alt_m)
+        # Python floats: arithmetic on NumPy scalars is several times slower (same values)
+        self._r_fix = tuple(map(float, earth.geodetic_to_ecef(hold.fix_lat_rad, hold.fix_lon_rad,
+                                                              hold.fix_alt_m)))
         C_en = earth.C_en(np.array(hold.fix_lat_rad), np.array(hold.fix_lon_rad))
-        self._north, self._east = tuple(C_en[:, 0]), tuple(C_en[:, 1])
+        self._north, self._east = tuple(C_en[:, 0].tolist()), tuple(C_en[:, 1].tolist())
         self._nodes = property_nodes(fdm, (
             "position/eci-x-ft", "position/eci-y-ft", "position/eci-z-ft",
             "velocities/eci-x-fps", "velocities/eci-y-fps", "velocities/eci-z-fps",
