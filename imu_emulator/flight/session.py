@@ -225,9 +225,8 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
         error = "jsbsim"
     recorder.finish()
     fast, slow = recorder.tables()
-    finite = np.isfinite(fast).all(axis=1)
-    if not finite.all():
-        fast = fast[: int(np.argmin(finite))]
+    if not np.isfinite(fast).all():  # one pass over the table; rows only when needed
+        fast = fast[: int(np.argmin(np.isfinite(fast).all(axis=1)))]
     if fast.shape[0] == 0:
         raise FlightError(f"{scenario.name}: JSBSim produced no finite state")
     events = list(lnav.events)
