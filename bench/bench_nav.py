@@ -12,8 +12,9 @@ attitude angle). It is not a navigator; it is the speed of NumPy streaming the s
 this machine at this moment, so the ratio survives a noisy machine better than the figure;
 "cores used" (CPU time / wall time) shows how much of the 2 cores the machine granted.
 Targets (issue 4): >= 1,000,000 samples/s mechanization alone, >= 200,000 samples/s with the
-15-state filter (single run); issue 8's Monte Carlo targets on 2 cores: >= 10 million
-samples*runs/s free-inertial, >= 1 million with the filter.
+15-state filter (single run). The batch rows show navigate_batch (whole NavSolutions per run);
+issue 8's Monte Carlo targets are measured by bench_montecarlo.py on the engine's fused
+navigate-and-summarize kernel, which keeps only each run's summary.
 
 Run: ``.venv/bin/python bench/bench_nav.py``
 """
@@ -94,10 +95,10 @@ def main() -> None:
          lambda: navigate(imu, fixes, baro, init, s.nav, sigmas, use_filter=False)),
         ("navigate, 15-state filter", 1, 200_000,
          lambda: navigate(imu, fixes, baro, init, s.nav, sigmas)),
-        (f"batch of {BATCH_RUNS}, free-inertial", BATCH_RUNS, 10_000_000,
+        (f"batch of {BATCH_RUNS}, free-inertial", BATCH_RUNS, None,
          lambda: navigate_batch(batch, [fixes], [baro], [init], s.nav, sigmas,
                                 use_filter=False)),
-        (f"batch of {BATCH_RUNS}, 15-state filter", BATCH_RUNS, 1_000_000,
+        (f"batch of {BATCH_RUNS}, 15-state filter", BATCH_RUNS, None,
          lambda: navigate_batch(batch, [fixes], [baro], [init], s.nav, sigmas)),
     ]
     ref_rate = n / t_ref
@@ -107,9 +108,10 @@ def main() -> None:
         wall, cores = _best_of(5 if runs == 1 else 3, fn)
         rate = runs * n / wall
         unit = "samples*runs/s" if runs > 1 else "samples/s"
+        verdict = ("(Monte Carlo target: bench_montecarlo.py)" if target is None else
+                   f"target {target:,} ({'met' if rate >= target else 'NOT met'})")
         print(f"  {name:<29}{rate:14,.0f} {unit:<15} ratio to reference {rate / ref_rate:6.2f}"
-              f"  cores used {cores:4.2f}  target {target:,} "
-              f"({'met' if rate >= target else 'NOT met'})")
+              f"  cores used {cores:4.2f}  {verdict}")
 
 if __name__ == "__main__":
     main()
