@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from imu_emulator import scenario as scenario_io
@@ -46,6 +47,19 @@ def test_run_writes_log_and_summary_with_contract_blocks(short_run):
     messages = [e.message for e in log.events]
     assert messages.index("hold_entry") < messages.index("hold_exit")
     assert "gps_withheld" in messages and "gps_restored" in messages
+
+
+def test_log_holds_every_imu_sample_as_float32_words(short_run):
+    """The default scenario's paper-mid IMU outputs float32 words at 100 Hz: /imu holds every
+    sample, in blocks of record.imu_samples_per_message, each word exact in float32."""
+    log = load(short_run / "short.mcap")
+    imu = log.imu
+    assert imu.dtheta_b.shape == imu.dv_b.shape == (len(imu), 3)
+    assert np.allclose(imu.dt_s, 0.01, rtol=1e-9, atol=0.0)
+    assert np.allclose(np.diff(imu.time_s), 0.01, rtol=1e-6, atol=0.0)  # no sample missing
+    for words in (imu.dtheta_b, imu.dv_b):
+        assert (words.astype(np.float32) == words).all()
+    assert log.message_counts["/imu"] == -(-len(imu) // 10)
 
 
 def test_summary_numbers_are_the_logs_nav_error(short_run):
