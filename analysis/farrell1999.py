@@ -77,6 +77,8 @@ All use the program's per-step equations unchanged; they only change which legs 
   (heading north, as a flight that withholds GPS from its far-end turn flies it);
   :func:`run_hold_then_straight` extends the last northbound leg of the hold by
   ``straight_min`` minutes on the inbound course.
+* ``terms`` (:class:`ModelTerms`) adds what the program leaves out of the physics: the body yaw
+  rate a strapdown gyro senses, and the Earth rate. Both default to off (the program).
 """
 
 import dataclasses
@@ -86,6 +88,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imu_emulator import earth
 from imu_emulator.earth import A_M
 from imu_emulator.errors import AnalysisError
 
@@ -99,6 +102,31 @@ TURNS = (TURN_NORTH_TO_SOUTH, TURN_SOUTH_TO_NORTH)
 
 
 @dataclass(frozen=True)
+class ModelTerms:
+    """Terms of the error dynamics the paper's program leaves out; the defaults are the program.
+
+    Attributes
+    ----------
+    strapdown_drift : the roll and pitch gyros sense f times the BODY yaw rate, which in a level
+        coordinated turn is ``cos(roll)`` times the heading rate the program uses (Appendix A's
+        ``pi f / t_L``): the drift per step becomes ``(pi f / turn_s) cos(roll) dt``.
+    earth_rate_lat_deg : latitude of the hold, deg, to add the Earth rate ``w_ie_n`` (Groves
+        2013 eq. 2.123): ``d(psi)/dt -= w_ie_n x psi`` and, on the horizontal velocity error,
+        ``d(verr)/dt -= 2 w_ie_n x (vex, vey, 0)`` (the navigator's own error model,
+        imu_emulator/nav/_eskf_kernels.py, cf. Groves 2013 eqs. 14.63-14.72; the vertical is
+        left out of the Coriolis term because the emulator's baro holds it, where the program's
+        vertical velocity error grows to ~0.3 m/s over 8 cycles). None: no Earth rate.
+    """
+
+    strapdown_drift: bool = False
+    earth_rate_lat_deg: float | None = None
+
+
+PROGRAM = ModelTerms()
+"""The paper's Appendix B program as published."""
+
+
+@dataclass(frozen=True)
 class Farrell1999Result:
     """Time histories of the Appendix B model, one row per step (n = steps in all).
 
@@ -108,7 +136,9 @@ class Farrell1999Result:
     Attributes
     ----------
     time_s : (n,) s.
-    psi_x_rad, psi_y_rad : (n,) misorientation ``Yx``, ``Yy`` about north and east.
+    psi_x_rad, psi_y_rad : (n,) misorientation ``Yx``, ``Yy`` about north and east;
+        ``psi_z_rad`` the program's ``Y(3)`` about down (zero unless ``terms`` has the Earth
+        rate).
     verr_north_mps, verr_east_mps : (n,) velocity error ``vex``, ``vey``.
     error_north_m, error_east_m : (n,) position error ``xe``, ``ye`` (nav minus truth, see the
         module docstring).
@@ -129,6 +159,7 @@ class Farrell1999Result:
     time_s: np.ndarray
     psi_x_rad: np.ndarray
     psi_y_rad: np.ndarray
+    psi_z_rad: np.ndarray
     verr_north_mps: np.ndarray
     verr_east_mps: np.ndarray
     error_north_m: np.ndarray
@@ -151,7 +182,8 @@ class Farrell1999Result:
 
 
 def run(cycles: int, speed_kts: float, f1: float, f2: float, dt: float = 1.0,
-        tleg: float = 60.0, turn_s: float | None = None) -> Farrell1999Result:
+        tleg: float = 60.0, turn_s: float | None = None, *,
+        terms: ModelTerms = PROGRAM) -> Farrell1999Result:
     """Run the Appendix B program: ``cycles`` racetrack circuits, all errors zero at the start.
 
     Parameters
@@ -162,6 +194,7 @@ def run(cycles: int, speed_kts: float, f1: float, f2: float, dt: float = 1.0,
     dt : step (``delt``), s; ``tleg / dt`` and ``turn_s / dt`` must be whole numbers.
     tleg : duration of each straight leg (``tleg``), s.
     turn_s : duration of each 180 deg turn, s; None: ``tleg``, as the program.
+    terms : error-model terms beyond the program (:class:`ModelTerms`).
     """
     turn_s = tleg if turn_s is None else turn_s
     _check_inputs(speed_kts, f1, f2, dt, tleg, turn_s)
@@ -169,12 +202,12 @@ def run(cycles: int, speed_kts: float, f1: float, f2: float, dt: float = 1.0,
     legs = [(kind, turn_s if kind in TURNS else tleg) for _ in range(cycles)
             for kind in RACETRACK]
     cycle_steps = 2 * (_steps(tleg, dt, "tleg") + _steps(turn_s, dt, "turn_s"))
-    return _run_legs(legs, cycle_steps, cycles, speed_kts, f1, f2, dt, tleg, turn_s)
+    return _run_legs(legs, cycle_steps, cycles, speed_kts, f1, f2, dt, tleg, turn_s, terms)
 
 
 def run_legs(legs: Sequence[tuple[int, float]], speed_kts: float, f1: float, f2: float,
              dt: float = 1.0, tleg: float = 60.0, turn_s: float | None = None,
-             turn: str = "right") -> Farrell1999Result:
+             turn: str = "right", *, terms: ModelTerms = PROGRAM) -> Farrell1999Result:
     """Fly a sequence of the program's segments, all errors zero at the start.
 
     Parameters
@@ -185,6 +218,8 @@ def run_legs(legs: Sequence[tuple[int, float]], speed_kts: float, f1: float, f2:
     speed_kts, f1, f2, dt, tleg, turn_s : as :func:`run`.
     turn : "right" (the program's racetrack) or "left" (its mirror image about the inbound
         course, east -> west; see the module docstring).
+    terms : error-model terms beyond the program; the Earth rate has no mirror image (it
+        turns the same way under both holds), so it is for right turns only.
 
     The reference and estimated paths cover the whole flight; ``cycles`` counts the
     complete circuits (kinds 1-4 in order from a kind-1 leg).
@@ -206,18 +241,23 @@ def run_legs(legs: Sequence[tuple[int, float]], speed_kts: float, f1: float, f2:
                                 "(only the last straight may differ)")
     if turn not in ("right", "left"):
         raise AnalysisError(f"turn = {turn!r}: must be 'right' or 'left'")
+    if turn == "left" and terms.earth_rate_lat_deg is not None:
+        raise AnalysisError("terms.earth_rate_lat_deg with turn = 'left': the Earth rate has no "
+                            "mirror image; model left holds without it")
     kinds = "".join(str(kind) for kind, _ in legs)
     cycles = kinds.count("1234")
     if turn == "right":
-        return _run_legs(legs, None, cycles, speed_kts, f1, f2, dt, tleg, turn_s)
-    return _mirrored(_run_legs(legs, None, cycles, speed_kts, f1, -f2, dt, tleg, turn_s), f2)
+        return _run_legs(legs, None, cycles, speed_kts, f1, f2, dt, tleg, turn_s, terms)
+    return _mirrored(_run_legs(legs, None, cycles, speed_kts, f1, -f2, dt, tleg, turn_s, terms),
+                     f2)
 
 
 def _mirrored(result: Farrell1999Result, f2: float) -> Farrell1999Result:
     """The mirror image about the north axis, P = diag(1, -1, 1): positions and velocities
     P x, the misorientation (an axial vector) -P psi, heading and bank negated."""
     return dataclasses.replace(
-        result, psi_x_rad=-result.psi_x_rad, verr_east_mps=-result.verr_east_mps,
+        result, psi_x_rad=-result.psi_x_rad, psi_z_rad=-result.psi_z_rad,
+        verr_east_mps=-result.verr_east_mps,
         error_east_m=-result.error_east_m, heading_rad=-result.heading_rad,
         reference_east_m=-result.reference_east_m, estimated_east_m=-result.estimated_east_m,
         roll_rad=-result.roll_rad, f2=float(f2))
@@ -225,7 +265,8 @@ def _mirrored(result: Farrell1999Result, f2: float) -> Farrell1999Result:
 
 def run_turn_then_straight(straight_min: float, speed_kts: float, f1: float, f2: float,
                            dt: float = 1.0, tleg: float = 60.0, turn_s: float | None = None,
-                           toward: str = "south") -> Farrell1999Result:
+                           toward: str = "south", *,
+                           terms: ModelTerms = PROGRAM) -> Farrell1999Result:
     """One 180 deg turn then a straight of ``straight_min`` minutes: the paper's "prolonged
     durations of straight-and-level coast, beginning after a procedure that produces 180 deg net
     change in direction" (closed form 3600 f g M^2).
@@ -241,12 +282,13 @@ def run_turn_then_straight(straight_min: float, speed_kts: float, f1: float, f2:
     turn, straight = ((TURN_NORTH_TO_SOUTH, STRAIGHT_SOUTH) if toward == "south"
                       else (TURN_SOUTH_TO_NORTH, STRAIGHT_NORTH))
     return run_legs([(turn, turn_s), (straight, straight_s)], speed_kts, f1, f2, dt, tleg,
-                    turn_s)
+                    turn_s, terms=terms)
 
 
 def run_hold_then_straight(cycles: int, straight_min: float, speed_kts: float, f1: float,
                            f2: float, dt: float = 1.0, tleg: float = 60.0,
-                           turn_s: float | None = None) -> Farrell1999Result:
+                           turn_s: float | None = None, *,
+                           terms: ModelTerms = PROGRAM) -> Farrell1999Result:
     """``cycles`` racetrack circuits, then straight on the inbound course (north, through the
     fix) for ``straight_min`` minutes: the paper's "straight flight segment, several minutes in
     duration, after the holding pattern". The first ``cycles`` circuits equal :func:`run`."""
@@ -257,11 +299,12 @@ def run_hold_then_straight(cycles: int, straight_min: float, speed_kts: float, f
     legs = [(kind, turn_s if kind in TURNS else tleg) for _ in range(cycles)
             for kind in RACETRACK]
     legs[-1] = (STRAIGHT_NORTH, tleg + straight_s)  # the inbound leg continues past the fix
-    return run_legs(legs, speed_kts, f1, f2, dt, tleg, turn_s)
+    return run_legs(legs, speed_kts, f1, f2, dt, tleg, turn_s, terms=terms)
 
 
 def _run_legs(legs: list[tuple[int, float]], window: int | None, cycles: int, speed_kts: float,
-              f1: float, f2: float, dt: float, tleg: float, turn_s: float) -> Farrell1999Result:
+              f1: float, f2: float, dt: float, tleg: float, turn_s: float,
+              terms: ModelTerms) -> Farrell1999Result:
     """The program's loop over a list of (segment, duration_s) legs; ``window`` = how many
     final steps the reference and estimated paths keep (None: all); inputs checked."""
     grav, pi = GRAV_MPS2, math.pi
@@ -270,11 +313,16 @@ def _run_legs(legs: list[tuple[int, float]], window: int | None, cycles: int, sp
     c_roll = 1.0 / math.sqrt(1.0 + (speed * (pi / turn_s) / grav) ** 2)
     s_roll = math.sqrt(1.0 - c_roll**2)
     drift = (pi * dt / turn_s) * np.array([f1, f2, 0.0])  # Appendix A: (pi f / tL) dt per step
+    if terms.strapdown_drift:
+        drift = c_roll * drift  # body yaw rate r = cos(roll) x heading rate, level turn
+    w_ie_n = None
+    if terms.earth_rate_lat_deg is not None:
+        w_ie_n = np.array(earth.earth_rate_n(math.radians(terms.earth_rate_lat_deg)))
 
     kinds = np.concatenate([np.full(_steps(t, dt, "leg"), kind) for kind, t in legs])
     k_in_leg = np.concatenate([np.arange(1, _steps(t, dt, "leg") + 1) for _, t in legs])
     n_steps = kinds.size
-    history = np.empty((n_steps, 9))  # Yx, Yy, vex, vey, xe, ye, hdg, rx, ry
+    history = np.empty((n_steps, 10))  # Yx, Yy, Yz, vex, vey, xe, ye, hdg, rx, ry
 
     rerr = np.zeros(3)
     verr = np.zeros(3)
@@ -290,18 +338,22 @@ def _run_legs(legs: list[tuple[int, float]], window: int | None, cycles: int, sp
             Y = Y + TAP.T @ drift  # drift rates exist only in turns
         # Appendix A, Ref. 2 eq. (3-39): Schuler term
         Y = Y + (dt / EARTH_RADIUS_M) * np.array([-verr[1], verr[0], 0.0])
+        if w_ie_n is not None:  # ModelTerms: the Earth rate turns psi
+            Y = Y - dt * np.cross(w_ie_n, Y)
         A = TAP.T @ np.array([0.0, 0.0, -grav / cR])  # g / cos(roll) along the yaw axis
         YxA = np.array([Y[1] * A[2] - Y[2] * A[1], Y[2] * A[0] - Y[0] * A[2],
                         Y[0] * A[1] - Y[1] * A[0]])  # psi x A
+        if w_ie_n is not None:  # ModelTerms: Coriolis on the horizontal velocity error
+            YxA = YxA - np.cross(2.0 * w_ie_n, [verr[0], verr[1], 0.0])
         rerr = rerr + dt * verr / 2.0
         verr = verr + dt * YxA
         rerr = rerr + dt * verr / 2.0
-        history[i] = (Y[0], Y[1], verr[0], verr[1], rerr[0], rerr[1], hdg, rx, ry)
+        history[i] = (Y[0], Y[1], Y[2], verr[0], verr[1], rerr[0], rerr[1], hdg, rx, ry)
 
-    Yx, Yy, vex, vey, xe, ye, hdg, rx, ry = history.T.copy()
+    Yx, Yy, Yz, vex, vey, xe, ye, hdg, rx, ry = history.T.copy()
     keep = slice(0, n_steps) if window is None else slice(n_steps - window, n_steps)
     return Farrell1999Result(
-        time_s=dt * np.arange(1, n_steps + 1), psi_x_rad=Yx, psi_y_rad=Yy,
+        time_s=dt * np.arange(1, n_steps + 1), psi_x_rad=Yx, psi_y_rad=Yy, psi_z_rad=Yz,
         verr_north_mps=vex, verr_east_mps=vey, error_north_m=xe, error_east_m=ye,
         heading_rad=hdg, segment=kinds, reference_north_m=rx[keep], reference_east_m=ry[keep],
         estimated_north_m=rx[keep] - xe[keep], estimated_east_m=ry[keep] - ye[keep],

@@ -285,3 +285,63 @@ def test_bad_input_names_the_argument(kwargs, key):
     args = {"cycles": 1, "speed_kts": 100.0, "f1": F_MID, "f2": F_MID} | kwargs
     with pytest.raises(AnalysisError, match=key):
         farrell1999.run(**args)
+
+
+# --- ModelTerms: what the program leaves out -------------------------------------------------
+
+EARTH_RATE = farrell1999.ModelTerms(earth_rate_lat_deg=40.0)
+
+
+def test_strapdown_drift_is_the_body_yaw_rate():
+    """A strapdown gyro senses f times the body yaw rate, cos(roll) times the heading rate in a
+    level turn: the first step's tilt (no Schuler term yet) is cos(roll) times the program's."""
+    program = farrell1999.run_legs([(1, 60.0)], GA_TAS_KT, F_MID, 0.5 * F_MID)
+    body = farrell1999.run_legs([(1, 60.0)], GA_TAS_KT, F_MID, 0.5 * F_MID,
+                                terms=farrell1999.ModelTerms(strapdown_drift=True))
+    c_roll = math.cos(program.roll_rad)
+    for name in ("psi_x_rad", "psi_y_rad"):
+        assert getattr(body, name)[0] == pytest.approx(c_roll * getattr(program, name)[0],
+                                                       rel=1e-14)
+
+
+def test_earth_rate_follows_the_continuous_error_equations_on_the_straight():
+    """Wings level after the hold (A = (0, 0, -g)), the model with the Earth rate must follow
+
+        psi' = (-v_E, v_N, 0) / R - w_ie x psi,   v' = psi x A - 2 w_ie x (v_N, v_E, 0),   r' = v
+
+    from the hold's end state, integrated here by scipy's RK45 (an independent integrator)."""
+    from scipy.integrate import solve_ivp
+
+    atol_m = 0.5  # the program's 1 s step over 12 minutes (the increment is ~300 m)
+    result = farrell1999.run_hold_then_straight(5, 12.0, GA_TAS_KT, F_MID, F_MID,
+                                                terms=EARTH_RATE)
+    k = farrell1999.run(5, GA_TAS_KT, F_MID, F_MID).time_s.size - 1  # the hold's last step
+    lat = math.radians(40.0)
+    w = 7.292115e-5 * np.array([math.cos(lat), 0.0, -math.sin(lat)])  # Earth rate, NED
+    g, radius = 9.8, 6378137.0  # the program's constants
+
+    def rates(_, y):
+        psi, v = y[:3], np.array([y[3], y[4], 0.0])
+        a = np.array([0.0, 0.0, -g])
+        dpsi = np.array([-v[1], v[0], 0.0]) / radius - np.cross(w, psi)
+        dv = np.cross(psi, a) - np.cross(2.0 * w, v)
+        return np.r_[dpsi, dv[:2], v[:2]]
+
+    y0 = [result.psi_x_rad[k], result.psi_y_rad[k], result.psi_z_rad[k],
+          result.verr_north_mps[k], result.verr_east_mps[k], result.error_north_m[k],
+          result.error_east_m[k]]
+    t = result.time_s[k:] - result.time_s[k]
+    want = solve_ivp(rates, (0.0, t[-1]), y0, t_eval=t, rtol=1e-10, atol=1e-12).y
+    without = farrell1999.run_hold_then_straight(5, 12.0, GA_TAS_KT, F_MID, F_MID)
+    for axis, (got, reference) in enumerate(((result.error_north_m, without.error_north_m),
+                                             (result.error_east_m, without.error_east_m))):
+        delta = np.abs(got[k:] - want[5 + axis])
+        worst = int(np.argmax(delta))
+        assert delta[worst] < atol_m, f"axis {axis}: worst {delta[worst]:.3f} m at {t[worst]} s"
+        assert abs(got[-1] - reference[-1]) > 20 * atol_m  # the Earth rate matters here
+
+
+def test_earth_rate_has_no_mirror_image():
+    with pytest.raises(AnalysisError, match="earth_rate_lat_deg"):
+        farrell1999.run_legs([(1, 60.0)], GA_TAS_KT, F_MID, F_MID, turn="left",
+                             terms=EARTH_RATE)

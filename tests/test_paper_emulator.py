@@ -5,6 +5,9 @@ flight, IMU, GPS/baro, the navigator as the scenario configures it, the MCAP log
   15 % of the Appendix B model run at the flown true airspeed.
 - With only one misalignment term, the other horizontal component is at least 10x smaller.
 - One 180 deg turn then straight: within 15 % of 3600 f g M^2 at M = 10 minutes.
+- Over 8 cycles (a 32-minute coast) the emulator reads more than 3 % above the model; the model
+  with the terms the program leaves out (the strapdown gyro's body yaw rate, the Earth rate) is
+  within 3 % on both axes.
 
 The emulator's numbers are the run's own (summary.json's nav block, /nav/error); the model is
 :func:`analysis.farrell1999.run` at the flight summary's mean true airspeed. Each test flies
@@ -27,6 +30,8 @@ from imu_emulator.run import execute, summary
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 TURN_THEN_STRAIGHT = ROOT / "scenarios" / "paper_turn_then_straight.toml"
+MID_8_CYCLES = ROOT / "scenarios" / "paper_mid_8cycles.toml"
+EXTENDED_REL_TOL = 0.03  # the model with ModelTerms against the emulator, each axis
 F = 1e-4
 MODEL_REL_TOL = 0.15  # the "within 15 %"
 ONE_TERM_RATIO = 10.0  # "the other component at least 10x smaller"
@@ -78,6 +83,23 @@ def test_default_five_cycles_within_15_percent_of_appendix_b_at_the_flown_tas(tm
     assert np.all(np.abs(ratio - 1.0) <= MODEL_REL_TOL), (
         f"{'NE'[worst]}: emulator {got[worst]:+.1f} m vs model {want[worst]:+.1f} m "
         f"(ratio {ratio[worst]:.3f}) at the end of the outage")
+
+
+def test_earth_rate_explains_the_excess_over_appendix_b_on_a_32_minute_coast(tmp_path):
+    s = scenario_io.load(MID_8_CYCLES)
+    assert (s.hold.cycles, s.hold.turn, s.hold.inbound_course_deg) == (8, "right", 360.0)
+    result = execute(s, tmp_path / "eight.mcap")
+    assert result.error is None
+    got = _end_ne(result)
+    kts = _model_kts(result)
+    terms = farrell1999.ModelTerms(strapdown_drift=True, earth_rate_lat_deg=s.hold.fix_lat_deg)
+    ratios = {}
+    for name, model in (("program", farrell1999.run(8, kts, F, F)),
+                        ("with ModelTerms", farrell1999.run(8, kts, F, F, terms=terms))):
+        ratios[name] = got / np.array([model.error_north_m[-1], model.error_east_m[-1]])
+        print(f"emulator N/E {got.round(1)} m / {name} = {ratios[name].round(3)}")
+    assert np.abs(ratios["with ModelTerms"] - 1.0).max() <= EXTENDED_REL_TOL
+    assert np.abs(ratios["program"] - 1.0).max() > EXTENDED_REL_TOL  # the excess explained
 
 
 @pytest.mark.parametrize("f1, f2, grows", [(F, 0.0, 0), (0.0, F, 1)])
