@@ -167,6 +167,9 @@ class Comparison:
     model_time_s : (m + 1,) since the coast began, 0 first; ``model_axes_m`` (m + 1, 2) its
         error on ``axes`` (zero at 0).
     emulator_end_m, model_end_m : (2,) on ``axes`` at the end of the coast.
+    earth_rate_model_end_m : (2,) the same for the model with the terms the program leaves
+        out (:class:`analysis.farrell1999.ModelTerms`: the strapdown gyro's body yaw rate and
+        the Earth rate at the fix); None for a left-hand hold (the Earth rate has no mirror).
     emulator_horizontal_end_m, model_horizontal_end_m : at the end of the coast, m.
     laws : the closed forms; ``law_end_m`` (k, 2) each at the end of the coast.
     containment, model_containment : one row per alert limit, times from the coast start.
@@ -185,6 +188,7 @@ class Comparison:
     model_axes_m: np.ndarray
     emulator_end_m: np.ndarray
     model_end_m: np.ndarray
+    earth_rate_model_end_m: np.ndarray | None
     emulator_horizontal_end_m: float
     model_horizontal_end_m: float
     laws: tuple[LawCurve, ...]
@@ -203,12 +207,22 @@ class Comparison:
         return self.model.speed_kts
 
 
-def run_model(flog: FlightLog, legs: CoastLegs, dt: float = 1.0) -> farrell1999.Farrell1999Result:
+def run_model(flog: FlightLog, legs: CoastLegs, dt: float = 1.0,
+              terms: farrell1999.ModelTerms = farrell1999.PROGRAM
+              ) -> farrell1999.Farrell1999Result:
     """The Appendix B model over the coast's legs at the flown true airspeed (given to the
     model in the program's knots, so that its ``speed`` is the flown m/s)."""
     return farrell1999.run_legs(legs.model, flog.tas_mps / farrell1999.PROGRAM_KT_TO_MPS,
                                 flog.f1, flog.f2, dt=dt, tleg=legs.tleg_s, turn_s=legs.turn_s,
-                                turn=flog.hold.turn)
+                                turn=flog.hold.turn, terms=terms)
+
+
+def earth_rate_terms(flog: FlightLog) -> farrell1999.ModelTerms:
+    """The terms the program leaves out, for this log's hold: the strapdown gyro's body yaw
+    rate and the Earth rate at the fix, in the model's axes along the inbound course."""
+    hold = flog.scenario.hold
+    return farrell1999.ModelTerms(strapdown_drift=True, earth_rate_lat_deg=hold.fix_lat_deg,
+                                  inbound_course_deg=hold.inbound_course_deg)
 
 
 def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
@@ -231,6 +245,10 @@ def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     axes = ("north_m", "east_m") if paper_axes else ("along_track_m", "cross_track_m")
     names = ("North", "East") if paper_axes else ("Along-track", "Cross-track")
     model = run_model(flog, legs, dt)
+    earth_rate_end = None
+    if flog.hold.turn == "right":
+        extended = run_model(flog, legs, dt, earth_rate_terms(flog))
+        earth_rate_end = np.array([extended.error_north_m[-1], extended.error_east_m[-1]])
     model_t = np.r_[0.0, model.time_s]
     model_m = np.c_[np.r_[0.0, model.error_north_m], np.r_[0.0, model.error_east_m]]
     at_end = error_at(err, end)
@@ -252,6 +270,7 @@ def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     return Comparison(
         flog=flog, legs=legs, axes=axes, axis_names=names, model=model, model_time_s=model_t,
         model_axes_m=model_m, emulator_end_m=emulator_end, model_end_m=model_m[-1],
+        earth_rate_model_end_m=earth_rate_end,
         emulator_horizontal_end_m=float(np.hypot(*emulator_end)),
         model_horizontal_end_m=float(np.hypot(*model_m[-1])), laws=curves,
         law_end_m=np.array([[c.along_m[-1], c.cross_m[-1]] for c in curves]).reshape(-1, 2),

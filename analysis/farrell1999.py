@@ -116,10 +116,13 @@ class ModelTerms:
         imu_emulator/nav/_eskf_kernels.py, cf. Groves 2013 eqs. 14.63-14.72; the vertical is
         left out of the Coriolis term because the emulator's baro holds it, where the program's
         vertical velocity error grows to ~0.3 m/s over 8 cycles). None: no Earth rate.
+    inbound_course_deg : true course of the model's x axis (the inbound leg), deg: the Earth
+        rate is resolved in the model's axes, x along this course, y to its right.
     """
 
     strapdown_drift: bool = False
     earth_rate_lat_deg: float | None = None
+    inbound_course_deg: float = 0.0
 
 
 PROGRAM = ModelTerms()
@@ -315,9 +318,12 @@ def _run_legs(legs: list[tuple[int, float]], window: int | None, cycles: int, sp
     drift = (pi * dt / turn_s) * np.array([f1, f2, 0.0])  # Appendix A: (pi f / tL) dt per step
     if terms.strapdown_drift:
         drift = c_roll * drift  # body yaw rate r = cos(roll) x heading rate, level turn
-    w_ie_n = None
+    w_ie_n = None  # in the model's axes (x along the inbound course, y right, z down)
     if terms.earth_rate_lat_deg is not None:
-        w_ie_n = np.array(earth.earth_rate_n(math.radians(terms.earth_rate_lat_deg)))
+        north, east, down = earth.earth_rate_n(math.radians(terms.earth_rate_lat_deg))
+        c, s = math.cos(math.radians(terms.inbound_course_deg)), math.sin(
+            math.radians(terms.inbound_course_deg))
+        w_ie_n = np.array([c * north + s * east, -s * north + c * east, down])
 
     kinds = np.concatenate([np.full(_steps(t, dt, "leg"), kind) for kind, t in legs])
     k_in_leg = np.concatenate([np.arange(1, _steps(t, dt, "leg") + 1) for _, t in legs])

@@ -97,6 +97,14 @@ def end_table(c: Comparison) -> list[str]:
            _row(["emulator / model", *(_ratio(e, m) for e, m in zip(c.emulator_end_m,
                                                                     c.model_end_m, strict=True)),
                  _ratio(c.emulator_horizontal_end_m, c.model_horizontal_end_m)])]
+    extended = c.earth_rate_model_end_m
+    if extended is not None:
+        horizontal = float(np.hypot(*extended))
+        out += [_row(["model + Earth rate and body yaw rate (ModelTerms)",
+                      *(f"{v:+.1f}" for v in extended), f"{horizontal:.1f}"]),
+                _row(["emulator / model + Earth rate",
+                      *(_ratio(e, m) for e, m in zip(c.emulator_end_m, extended, strict=True)),
+                      _ratio(c.emulator_horizontal_end_m, horizontal)])]
     for law, values in zip(c.laws, c.law_end_m, strict=True):
         out.append(_row([f"closed form {law.label} (magnitude)", *(f"{v:.1f}" for v in values),
                          f"{np.hypot(*values):.1f}"]))
@@ -179,6 +187,10 @@ def markdown(c: Comparison, fig2_name: str = FIG2_NAME, fig3_name: str = FIG3_NA
         "body yaw rate, cos(bank) times the heading rate in a coordinated turn, so the emulator "
         f"is expected between cos(bank) = {np.cos(c.model.roll_rad):.3f} and 1 times the model "
         "(nearer 1 as the bank is smaller while rolling in and out). The model has no wind.",
+        "- The model has no Earth rate either: over a coast of t seconds it turns the tilt "
+        "error by w_ie t (0.09 rad in 20 minutes) and adds Coriolis. The 'model + Earth rate' "
+        "rows add both terms and the body yaw rate (analysis.farrell1999.ModelTerms); they are "
+        "left out for a left-hand hold, whose mirror image the Earth rate does not have.",
         "",
         f"![Fig. 2]({fig2_name})",
         "",

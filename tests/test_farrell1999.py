@@ -304,20 +304,23 @@ def test_strapdown_drift_is_the_body_yaw_rate():
                                                        rel=1e-14)
 
 
-def test_earth_rate_follows_the_continuous_error_equations_on_the_straight():
+@pytest.mark.parametrize("course_deg", [0.0, 90.0, 225.0])
+def test_earth_rate_follows_the_continuous_error_equations_on_the_straight(course_deg):
     """Wings level after the hold (A = (0, 0, -g)), the model with the Earth rate must follow
 
-        psi' = (-v_E, v_N, 0) / R - w_ie x psi,   v' = psi x A - 2 w_ie x (v_N, v_E, 0),   r' = v
+        psi' = (-v_y, v_x, 0) / R - w_ie x psi,   v' = psi x A - 2 w_ie x (v_x, v_y, 0),  r' = v
 
-    from the hold's end state, integrated here by scipy's RK45 (an independent integrator)."""
+    in the model's axes (x along the inbound course), from the hold's end state, integrated
+    here by scipy's RK45 (an independent integrator)."""
     from scipy.integrate import solve_ivp
 
     atol_m = 0.5  # the program's 1 s step over 12 minutes (the increment is ~300 m)
-    result = farrell1999.run_hold_then_straight(5, 12.0, GA_TAS_KT, F_MID, F_MID,
-                                                terms=EARTH_RATE)
+    terms = farrell1999.ModelTerms(earth_rate_lat_deg=40.0, inbound_course_deg=course_deg)
+    result = farrell1999.run_hold_then_straight(5, 12.0, GA_TAS_KT, F_MID, F_MID, terms=terms)
     k = farrell1999.run(5, GA_TAS_KT, F_MID, F_MID).time_s.size - 1  # the hold's last step
     lat = math.radians(40.0)
-    w = 7.292115e-5 * np.array([math.cos(lat), 0.0, -math.sin(lat)])  # Earth rate, NED
+    w_ned = 7.292115e-5 * np.array([math.cos(lat), 0.0, -math.sin(lat)])  # Earth rate
+    w = Rotation.from_euler("z", course_deg, degrees=True).inv().apply(w_ned)  # course axes
     g, radius = 9.8, 6378137.0  # the program's constants
 
     def rates(_, y):
