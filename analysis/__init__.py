@@ -21,7 +21,8 @@ mutates its inputs or calls JSBSim.
 
 Modules: :mod:`~analysis.flightlog` (a log read for the analysis: errors, outage windows,
 hold segments, flown airspeed, the hold rebuilt; :func:`load_log`), :mod:`~analysis.farrell1999`
-(Appendix B port), :mod:`~analysis.laws` (closed forms), :mod:`~analysis.errors` (errors read
+(Appendix B port), :mod:`~analysis.linear_errors` (linear INS error theory driven by the flown
+attitude), :mod:`~analysis.laws` (closed forms), :mod:`~analysis.errors` (errors read
 at given times, per-cycle tables), :mod:`~analysis.containment` (alert limits, first
 exceedance), :mod:`~analysis.comparison` (a log against the model, the laws and the limits),
 :mod:`~analysis.plots` (the paper's Fig. 2 and Fig. 3 as PNG), :mod:`~analysis.report`

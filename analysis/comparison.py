@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis import farrell1999, laws
+from analysis import farrell1999, laws, linear_errors
 from analysis.containment import HORIZONTAL_ALERT_LIMITS_M, ContainmentRow, containment_table
 from analysis.errors import CycleRow, error_at, per_cycle_table
 from analysis.flightlog import FlightLog
@@ -170,6 +170,9 @@ class Comparison:
     earth_rate_model_end_m : (2,) the same for the model with the terms the program leaves
         out (:class:`analysis.farrell1999.ModelTerms`: the strapdown gyro's body yaw rate and
         the Earth rate at the fix); None for a left-hand hold (the Earth rate has no mirror).
+    linear_end_m : (2,) linear error theory driven by the flown attitude
+        (:mod:`analysis.linear_errors`) at the end of the coast, on ``axes``; None when the
+        log's IMU has error terms it does not propagate.
     emulator_horizontal_end_m, model_horizontal_end_m : at the end of the coast, m.
     laws : the closed forms; ``law_end_m`` (k, 2) each at the end of the coast.
     containment, model_containment : one row per alert limit, times from the coast start.
@@ -189,6 +192,7 @@ class Comparison:
     emulator_end_m: np.ndarray
     model_end_m: np.ndarray
     earth_rate_model_end_m: np.ndarray | None
+    linear_end_m: np.ndarray | None
     emulator_horizontal_end_m: float
     model_horizontal_end_m: float
     laws: tuple[LawCurve, ...]
@@ -225,6 +229,21 @@ def earth_rate_terms(flog: FlightLog) -> farrell1999.ModelTerms:
                                   inbound_course_deg=hold.inbound_course_deg)
 
 
+def _linear_end(flog: FlightLog, start_s: float, end_s: float, course_rad: float,
+                paper_axes: bool) -> np.ndarray | None:
+    """Linear theory's error at the end of the coast on the comparison's axes (north/east, or
+    along/cross the inbound course), or None if it does not apply to this log's IMU."""
+    try:
+        coast = linear_errors.propagate(flog, (start_s, end_s))
+    except AnalysisError:
+        return None
+    north, east = linear_errors.end_error_ne(coast)
+    if paper_axes:
+        return np.array([north, east])
+    c, s = np.cos(course_rad), np.sin(course_rad)
+    return np.array([c * north + s * east, -s * north + c * east])
+
+
 def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     """The emulator's coast against the model, the closed forms and the alert limits.
 
@@ -249,6 +268,7 @@ def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     if flog.hold.turn == "right":
         extended = run_model(flog, legs, dt, earth_rate_terms(flog))
         earth_rate_end = np.array([extended.error_north_m[-1], extended.error_east_m[-1]])
+    linear_end = _linear_end(flog, start, end, course, paper_axes)
     model_t = np.r_[0.0, model.time_s]
     model_m = np.c_[np.r_[0.0, model.error_north_m], np.r_[0.0, model.error_east_m]]
     at_end = error_at(err, end)
@@ -270,7 +290,7 @@ def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     return Comparison(
         flog=flog, legs=legs, axes=axes, axis_names=names, model=model, model_time_s=model_t,
         model_axes_m=model_m, emulator_end_m=emulator_end, model_end_m=model_m[-1],
-        earth_rate_model_end_m=earth_rate_end,
+        earth_rate_model_end_m=earth_rate_end, linear_end_m=linear_end,
         emulator_horizontal_end_m=float(np.hypot(*emulator_end)),
         model_horizontal_end_m=float(np.hypot(*model_m[-1])), laws=curves,
         law_end_m=np.array([[c.along_m[-1], c.cross_m[-1]] for c in curves]).reshape(-1, 2),

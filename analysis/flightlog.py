@@ -30,6 +30,7 @@ from imu_emulator.flight import FlightEvent, HoldGeometry, event_time, hold_segm
 from imu_emulator.flight.fdm import load_settings
 from imu_emulator.flight.plan import plan_flight, wind_vector_ne
 from imu_emulator.flight.summary import Segment
+from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.record import ErrorTrack, Log, StateTrack, load
 from imu_emulator.scenario import Scenario
 from imu_emulator.units import DEG_TO_RAD
@@ -48,6 +49,7 @@ class FlightLog:
     hold : the racetrack flown (see the module docstring).
     errors : ``/nav/error``, n rows at the nav times.
     truth, nav : ``/truth/state`` and ``/nav/state`` rows.
+    imu : every ``/imu`` sample (the measured increments).
     events : every ``/events`` message in time order.
     outages_s : (w, 2) GPS outage windows [withheld, restored], s.
     segments : the hold segments flown, in order.
@@ -63,6 +65,7 @@ class FlightLog:
     errors: ErrorTrack
     truth: StateTrack
     nav: StateTrack
+    imu: ImuSamples
     events: tuple[FlightEvent, ...]
     outages_s: np.ndarray
     segments: tuple[Segment, ...]
@@ -141,7 +144,8 @@ def from_log(log: Log, path: Path | None = None) -> FlightLog:
     misalignment = s.imu.gyro.misalignment
     return FlightLog(
         path=path, scenario=s, hold=plan_flight(s, tas, margin_rad).hold,
-        errors=log.nav_error, truth=log.truth_state, nav=log.nav, events=log.events,
+        errors=log.nav_error, truth=log.truth_state, nav=log.nav, imu=log.imu,
+        events=log.events,
         outages_s=outage_windows(log.events, float(log.nav_error.time_s[-1])),
         segments=tuple(hold_segments(flight_events, float(log.truth_state.time_s[-1]))),
         hold_entry_s=entry, hold_exit_s=exit_, exit_straight_end_s=straight_end, tas_mps=tas,

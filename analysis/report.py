@@ -97,14 +97,15 @@ def end_table(c: Comparison) -> list[str]:
            _row(["emulator / model", *(_ratio(e, m) for e, m in zip(c.emulator_end_m,
                                                                     c.model_end_m, strict=True)),
                  _ratio(c.emulator_horizontal_end_m, c.model_horizontal_end_m)])]
-    extended = c.earth_rate_model_end_m
-    if extended is not None:
-        horizontal = float(np.hypot(*extended))
-        out += [_row(["model + Earth rate and body yaw rate (ModelTerms)",
-                      *(f"{v:+.1f}" for v in extended), f"{horizontal:.1f}"]),
-                _row(["emulator / model + Earth rate",
-                      *(_ratio(e, m) for e, m in zip(c.emulator_end_m, extended, strict=True)),
-                      _ratio(c.emulator_horizontal_end_m, horizontal)])]
+    for label, values in (("model + Earth rate and body yaw rate (ModelTerms)",
+                           c.earth_rate_model_end_m),
+                          ("linear theory on the flown attitude", c.linear_end_m)):
+        if values is not None:
+            horizontal = float(np.hypot(*values))
+            out += [_row([label, *(f"{v:+.1f}" for v in values), f"{horizontal:.1f}"]),
+                    _row([f"emulator / {label.split(' (')[0]}",
+                          *(_ratio(e, m) for e, m in zip(c.emulator_end_m, values, strict=True)),
+                          _ratio(c.emulator_horizontal_end_m, horizontal)])]
     for law, values in zip(c.laws, c.law_end_m, strict=True):
         out.append(_row([f"closed form {law.label} (magnitude)", *(f"{v:.1f}" for v in values),
                          f"{np.hypot(*values):.1f}"]))
@@ -191,6 +192,9 @@ def markdown(c: Comparison, fig2_name: str = FIG2_NAME, fig3_name: str = FIG3_NA
         "error by w_ie t (0.09 rad in 20 minutes) and adds Coriolis. The 'model + Earth rate' "
         "rows add both terms and the body yaw rate (analysis.farrell1999.ModelTerms); they are "
         "left out for a left-hand hold, whose mirror image the Earth rate does not have.",
+        "- Linear theory: the INS error equations (gyro error, Schuler, Earth and transport "
+        "rate, Coriolis) driven by the attitude the log says was flown, wind and all "
+        "(analysis.linear_errors); an independent check of the navigator.",
         "",
         f"![Fig. 2]({fig2_name})",
         "",

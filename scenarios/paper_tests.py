@@ -48,7 +48,7 @@ PAPER_SET = (
 )
 COLUMNS = ("scenario", "coast", "aircraft", "imu", "f1", "f2", "tas_kt", "turn_s", "coast_s",
            "emulator_a_m", "emulator_b_m", "model_a_m", "model_b_m", "ratio_a", "ratio_b",
-           "earth_rate_ratio_a", "earth_rate_ratio_b",
+           "earth_rate_ratio_a", "earth_rate_ratio_b", "linear_ratio_a", "linear_ratio_b",
            "short_law", "short_law_a_m", "short_law_b_m", "schuler_law", "schuler_law_a_m",
            "schuler_law_b_m", "axes", "emulator_peak_m", "npa_first_s", "model_npa_first_s",
            "hal_m", "verdict", "error")
@@ -73,9 +73,10 @@ def row(c: Comparison) -> dict:
         out[f"model_{axis}_m"] = float(c.model_end_m[k])
         out[f"ratio_{axis}"] = (float(c.emulator_end_m[k] / c.model_end_m[k])
                                 if c.model_end_m[k] else None)
-        extended = c.earth_rate_model_end_m
-        out[f"earth_rate_ratio_{axis}"] = (float(c.emulator_end_m[k] / extended[k])
-                                           if extended is not None and extended[k] else None)
+        for name, values in (("earth_rate", c.earth_rate_model_end_m),
+                             ("linear", c.linear_end_m)):
+            out[f"{name}_ratio_{axis}"] = (float(c.emulator_end_m[k] / values[k])
+                                           if values is not None and values[k] else None)
     for name, index in (("short_law", 0), ("schuler_law", 1)):
         law = c.laws[index] if len(c.laws) > index else None
         out[name] = law.label if law else ""
@@ -100,11 +101,12 @@ def markdown_table(rows: Sequence[dict]) -> str:
     """The comparison table as Markdown: one line per scenario."""
     head = ("| scenario | coast | f | TAS (kt) | turn (s) | coast (min) | emulator N, E (m) | "
             "Appendix B N, E (m) | emulator / model | emulator / model + Earth rate | "
-            "closed forms, magnitude (m) | NPA first over (s) | verdict |")
-    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|"]
+            "emulator / linear theory | closed forms, magnitude (m) | NPA first over (s) | "
+            "verdict |")
+    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|"]
     for r in rows:
         if r["error"]:
-            lines.append(f"| {r['scenario']} | - | - | - | - | - | - | - | - | - | - | - | "
+            lines.append(f"| {r['scenario']} | - | - | - | - | - | - | - | - | - | - | - | - | "
                          f"ERROR: {r['error']} |")
             continue
         f = f"{r['f1']:g}" if r["f1"] == r["f2"] else f"{r['f1']:g}, {r['f2']:g}"
@@ -119,6 +121,7 @@ def markdown_table(rows: Sequence[dict]) -> str:
             f"{_cell(r['model_a_m'])}, {_cell(r['model_b_m'])} | "
             f"{_cell(r['ratio_a'], 3)}, {_cell(r['ratio_b'], 3)} | "
             f"{_cell(r['earth_rate_ratio_a'], 3)}, {_cell(r['earth_rate_ratio_b'], 3)} | "
+            f"{_cell(r['linear_ratio_a'], 3)}, {_cell(r['linear_ratio_b'], 3)} | "
             f"{laws or '-'} | "
             f"{npa} (model {model_npa}) | {r['verdict']} (peak {r['emulator_peak_m']:.0f} m) |")
     notes = [
@@ -127,7 +130,9 @@ def markdown_table(rows: Sequence[dict]) -> str:
         "Appendix B: the paper's program flown over the same segments at the flown true "
         "airspeed and turn time, all errors zero when GPS is withheld. Model + Earth rate: the "
         "same with the terms the program leaves out (analysis.farrell1999.ModelTerms: the "
-        "strapdown gyro's body yaw rate, the Earth rate at the fix). Closed forms for the "
+        "strapdown gyro's body yaw rate, the Earth rate at the fix). Linear theory: the INS "
+        "error equations driven by the flown attitude (analysis.linear_errors; wind included). "
+        "Closed forms for the "
         "coast's shape (analysis.comparison): 1/2 f g t^2 and f R (1 - cos W t) for a hold; "
         "3600 f g M^2 and 2 f R (1 - cos W t) after one 180 deg turn; the hold's plus the "
         "straight's for a hold then straight. Verdict: the largest horizontal error in the "

@@ -15,6 +15,7 @@ from imu_emulator.errors import AnalysisError
 from imu_emulator.flight import FlightEvent
 from imu_emulator.flight.plan import plan_flight
 from imu_emulator.flight.summary import Segment
+from imu_emulator.imu import ImuSamples
 from imu_emulator.record import ErrorTrack, StateTrack
 from imu_emulator.record.tracks import empty
 
@@ -23,6 +24,7 @@ TAS_MPS = 55.4
 NAV_DT_S = 0.1
 START_S = 100.0
 ATOL_M = 1e-6
+NO_IMU = ImuSamples(np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)))
 
 
 def _legs(first_segment, durations):
@@ -63,7 +65,7 @@ def _flog(segments, *, course_deg=360.0, turn="right", straight_after_s=0.0,
                         attitude_error_north_urad=zeros, attitude_error_east_urad=zeros,
                         attitude_error_down_urad=zeros)
     return FlightLog(path=None, scenario=s, hold=hold, errors=errors, truth=empty(StateTrack),
-                     nav=empty(StateTrack), events=tuple(events),
+                     nav=empty(StateTrack), imu=NO_IMU, events=tuple(events),
                      outages_s=np.array([[START_S, end]]), segments=tuple(segments),
                      hold_entry_s=segments[0].start_s, hold_exit_s=hold_exit,
                      exit_straight_end_s=end if straight_after_s else None, tas_mps=TAS_MPS,

@@ -8,6 +8,9 @@ flight, IMU, GPS/baro, the navigator as the scenario configures it, the MCAP log
 - Over 8 cycles (a 32-minute coast) the emulator reads more than 3 % above the model; the model
   with the terms the program leaves out (the strapdown gyro's body yaw rate, the Earth rate) is
   within 3 % on both axes.
+- Linear error theory driven by the flown attitude (analysis.linear_errors) agrees with the
+  emulator's navigator within 2.5 % per axis, in still air and in a 30 kt wind, where the
+  Appendix B model (no wind) is 17-23 % off.
 
 The emulator's numbers are the run's own (summary.json's nav block, /nav/error); the model is
 :func:`analysis.farrell1999.run` at the flight summary's mean true airspeed. Each test flies
@@ -21,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import farrell1999, laws
+from analysis import farrell1999, laws, linear_errors
+from analysis.flightlog import load_log
 from imu_emulator import scenario as scenario_io
 from imu_emulator.flight import event_time, flight_summary
 from imu_emulator.record import nav_error
@@ -31,6 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 TURN_THEN_STRAIGHT = ROOT / "scenarios" / "paper_turn_then_straight.toml"
 MID_8_CYCLES = ROOT / "scenarios" / "paper_mid_8cycles.toml"
+WIND_30_KT = ROOT / "scenarios" / "paper_wind_30kt.toml"
+LINEAR_REL_TOL = 0.025  # linear theory on the flown attitude against the navigator, each axis
 EXTENDED_REL_TOL = 0.03  # the model with ModelTerms against the emulator, each axis
 F = 1e-4
 MODEL_REL_TOL = 0.15  # the "within 15 %"
@@ -100,6 +106,19 @@ def test_earth_rate_explains_the_excess_over_appendix_b_on_a_32_minute_coast(tmp
         print(f"emulator N/E {got.round(1)} m / {name} = {ratios[name].round(3)}")
     assert np.abs(ratios["with ModelTerms"] - 1.0).max() <= EXTENDED_REL_TOL
     assert np.abs(ratios["program"] - 1.0).max() > EXTENDED_REL_TOL  # the excess explained
+
+
+@pytest.mark.parametrize("path", [DEFAULT, WIND_30_KT], ids=["still_air", "wind_30kt"])
+def test_linear_theory_on_the_flown_attitude_is_the_navigator(tmp_path, path):
+    result = execute(scenario_io.load(path), tmp_path / "run.mcap")
+    assert result.error is None
+    flog = load_log(tmp_path / "run.mcap")
+    got = _end_ne(result)
+    linear = np.array(linear_errors.end_error_ne(linear_errors.propagate(flog, flog.coast_s)))
+    ratio = got / linear
+    print(f"{path.stem}: emulator N/E {got.round(1)} m, linear theory {linear.round(1)} m, "
+          f"ratio {ratio.round(3)}")
+    assert np.abs(ratio - 1.0).max() <= LINEAR_REL_TOL
 
 
 @pytest.mark.parametrize("f1, f2, grows", [(F, 0.0, 0), (0.0, F, 1)])

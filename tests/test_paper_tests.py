@@ -52,6 +52,8 @@ def test_table_rows_are_the_logs_comparison(run):
         assert float(r["model_b_m"]) == pytest.approx(c.model_end_m[1], rel=1e-12)
         assert float(r["earth_rate_ratio_a"]) == pytest.approx(
             c.emulator_end_m[0] / c.earth_rate_model_end_m[0], rel=1e-12)
+        assert float(r["linear_ratio_b"]) == pytest.approx(
+            c.emulator_end_m[1] / c.linear_end_m[1], rel=1e-12)
         assert r["verdict"] == ("FAIL" if c.exceeded else "PASS")
         assert (out / r["scenario"] / "fig3.png").exists()
     text = (out / "paper_tests.md").read_text()
