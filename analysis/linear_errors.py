@@ -21,6 +21,10 @@ the error model the navigator's filter uses (imu_emulator/nav/_eskf_kernels.py).
 Only the gyro scale factor and misalignment are propagated: a scenario whose IMU has any other
 error term (biases, noise, accelerometer errors, g-sensitivity, mounting) is refused. The
 attitude is the log's ``/truth/state`` (10 Hz Euler angles) interpolated to each block's middle.
+The errors start from the navigator's own when GPS is withheld (the last ``/nav/error`` row at
+or before the window's start: position, attitude; velocity from ``/nav/state`` minus
+``/truth/state``): a microradian of tilt left by the GPS-aided minutes grows to ~10 m by
+Schuler over a 20-minute coast.
 """
 
 from dataclasses import dataclass
@@ -115,17 +119,36 @@ def propagate(flog: FlightLog, window_s: tuple[float, float]) -> LinearCoast:
     w_en = np.stack([v_east, -v_north, -v_east * np.tan(lat)], axis=1) / EARTH_RADIUS_M
     # (2 w_ie + w_en) x (dv_N, dv_E, 0) has horizontal components from the down rate only
     coriolis_down = (2.0 * w_ie + w_en)[:, 2]
-    return _recursion(t_end, dt, gyro_error_n, f_n, w_ie + w_en, coriolis_down)
+    psi0, dv0, dr0 = _errors_at(flog, window_s[0])
+    return _recursion(t_end, dt, gyro_error_n, f_n, w_ie + w_en, coriolis_down, psi0, dv0, dr0)
+
+
+def _errors_at(flog: FlightLog, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The navigator's misorientation (3,), horizontal velocity error (2,) and position error
+    (2,) at the last ``/nav/error`` row at or before ``t`` (zeros if there is none)."""
+    err, nav, truth = flog.errors, flog.nav, flog.truth
+    k = int(np.searchsorted(err.time_s, t, side="right")) - 1
+    if k < 0 or len(nav) <= k or len(truth) == 0:
+        return np.zeros(3), np.zeros(2), np.zeros(2)
+    psi = 1e-6 * np.array([err.attitude_error_north_urad[k], err.attitude_error_east_urad[k],
+                           err.attitude_error_down_urad[k]])
+    when = nav.time_s[k]
+    dv = np.array([nav.velocity_north_mps[k] - np.interp(when, truth.time_s,
+                                                         truth.velocity_north_mps),
+                   nav.velocity_east_mps[k] - np.interp(when, truth.time_s,
+                                                        truth.velocity_east_mps)])
+    return psi, dv, np.array([err.north_m[k], err.east_m[k]])
 
 
 def _recursion(t_end: np.ndarray, dt: np.ndarray, gyro_error_n: np.ndarray, f_n: np.ndarray,
-               w_in: np.ndarray, coriolis_down: np.ndarray) -> LinearCoast:
-    """The block-by-block error equations of the module docstring, from zero errors (a
-    sequential recursion at 10 Hz, in Python floats: a cross product of 3-vectors is cheaper
-    written out than through numpy)."""
+               w_in: np.ndarray, coriolis_down: np.ndarray, psi0: np.ndarray,
+               dv0: np.ndarray, dr0: np.ndarray) -> LinearCoast:
+    """The block-by-block error equations of the module docstring from the errors ``psi0``
+    (3,), ``dv0`` (2,), ``dr0`` (2,) (a sequential recursion at 10 Hz, in Python floats: a
+    cross product of 3-vectors is cheaper written out than through numpy)."""
     m = t_end.shape[0]
     psi_out, r_out = np.empty((m, 3)), np.zeros((m, 3))
-    px = py = pz = vn = ve = rn = re = 0.0
+    (px, py, pz), (vn, ve), (rn, re) = psi0.tolist(), dv0.tolist(), dr0.tolist()
     inv_r = 1.0 / EARTH_RADIUS_M
     rows = zip(dt.tolist(), gyro_error_n.tolist(), f_n.tolist(), w_in.tolist(),
                coriolis_down.tolist(), strict=True)
