@@ -170,6 +170,23 @@ def fix_times(truth: Truth, rate_hz: float) -> np.ndarray:
     return np.arange(first, last + 1.0) / rate_hz
 
 
+def first_outage_rows(time_s: np.ndarray, gnss: GnssFixes
+                      ) -> tuple[np.ndarray, int, np.ndarray]:
+    """The coast a run is judged on: the rows of ``time_s`` (navigation output times) inside
+    the first GPS outage (the whole record if GPS is never withheld), the position in those
+    rows of the last one at or before the outage end, and the (2,) window [start, end], s."""
+    if len(gnss.outages) == 0:
+        start, end = float(time_s[0]), float(time_s[-1])
+    else:
+        start, end = (float(x) for x in gnss.outages[0])
+    rows = np.flatnonzero((time_s >= start) & (time_s <= end))
+    if rows.size == 0:
+        raise ScenarioError(f"gps.outage: the window [{start:.1f}, {end:.1f}] s holds no "
+                            "navigation output; a run is judged on its first outage")
+    k_end = int(np.searchsorted(time_s, end, side="right")) - 1
+    return rows, int(np.searchsorted(rows, k_end)), np.array([start, end])
+
+
 def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
                rng: np.random.Generator) -> GnssFixes:
     """GPS fixes of the antenna at ``gps.rate_hz`` with white noise, outside the outages.

@@ -16,7 +16,7 @@ import numpy as np
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.flight import Flight, flight_summary, fly
-from imu_emulator.gnss import GnssFixes, make_fixes
+from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
@@ -144,23 +144,18 @@ def nav_summary(result: RunResult) -> dict:
     if err is None:
         return {"hal_m": hal_m}
     out = {"hal_m": hal_m, "outages": result.gnss.outages.tolist()}
-    if len(result.gnss.outages) == 0:
-        inside = np.ones(len(nav), bool)
-        start, end = float(nav.time_s[0]), float(nav.time_s[-1])
-    else:
-        start, end = (float(x) for x in result.gnss.outages[0])
-        inside = (nav.time_s >= start) & (nav.time_s <= end)
-    k_end = int(np.searchsorted(nav.time_s, end, side="right")) - 1
+    rows, end_row, window = first_outage_rows(nav.time_s, result.gnss)
+    start, end, k_end = float(window[0]), float(window[1]), rows[end_row]
     horizontal = err.horizontal_m
     out.update({
         "outage_start_s": start,
         "outage_end_s": end,
         "outage_duration_s": end - start,
         "horizontal_error_m_at_outage_end": float(horizontal[k_end]),
-        "horizontal_error_m_max_in_outage": float(horizontal[inside].max()),
+        "horizontal_error_m_max_in_outage": float(horizontal[rows].max()),
         "north_error_m_at_outage_end": float(err.north_m[k_end]),
         "east_error_m_at_outage_end": float(err.east_m[k_end]),
-        "hal_exceeded": bool(horizontal[inside].max() > hal_m),
+        "hal_exceeded": bool(horizontal[rows].max() > hal_m),
     })
     return out
 

@@ -34,9 +34,9 @@ import numba
 import numpy as np
 
 from imu_emulator.earth import C_en, geodetic_to_ecef, stack3
-from imu_emulator.errors import FlightError, ScenarioError
+from imu_emulator.errors import FlightError
 from imu_emulator.flight import Flight
-from imu_emulator.gnss import GnssFixes, make_fixes
+from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import _kernels
 from imu_emulator.montecarlo.population import Population, rms_imu_config, run_models
@@ -124,20 +124,6 @@ def _noise_only(model: ImuModel) -> ImuModel | None:
                     g_sensitivity=np.zeros((3, 3)), mounting_rad=zeros3)
 
 
-def _outage_rows(out_time_s: np.ndarray, gnss: GnssFixes) -> tuple[np.ndarray, int, np.ndarray]:
-    """Output rows inside the first outage, the position of its end row, the window."""
-    if len(gnss.outages) == 0:
-        start, end = float(out_time_s[0]), float(out_time_s[-1])
-    else:
-        start, end = (float(x) for x in gnss.outages[0])
-    rows = np.flatnonzero((out_time_s >= start) & (out_time_s <= end))
-    if rows.size == 0:
-        raise ScenarioError(f"gps.outage: the window [{start:.1f}, {end:.1f}] s holds no "
-                            "navigation output; the Monte Carlo judges the first outage")
-    k_end = int(np.searchsorted(out_time_s, end, side="right")) - 1
-    return rows, int(np.searchsorted(rows, k_end)), np.array([start, end])
-
-
 def prepare(scenario: Scenario, flight: Flight, population: Population, *,
             use_filter: bool | None = None) -> Shared:
     """Everything the batches share, from the scenario and its one flight.
@@ -162,7 +148,7 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
     init = initial_state(truth, ideal, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     t0 = float(ideal.time_s[0] - ideal.dt_s[0])
     out_time_s = ideal.time_s[output_indices(ideal.time_s, s.nav.output_hz, t0)]
-    rows, end_row, window = _outage_rows(out_time_s, gnss)
+    rows, end_row, window = first_outage_rows(out_time_s, gnss)
     k, a = interpolation_weights(truth.time_s, out_time_s[rows])
 
     def at_rows(x: np.ndarray) -> np.ndarray:
