@@ -229,19 +229,14 @@ def earth_rate_terms(flog: FlightLog) -> farrell1999.ModelTerms:
                                   inbound_course_deg=hold.inbound_course_deg)
 
 
-def _linear_end(flog: FlightLog, start_s: float, end_s: float, course_rad: float,
+def _linear_end(flog: FlightLog, start_s: float, end_s: float,
                 paper_axes: bool) -> np.ndarray | None:
     """Linear theory's error at the end of the coast on the comparison's axes (north/east, or
     along/cross the inbound course), or None if it does not apply to this log's IMU."""
-    try:
-        coast = linear_errors.propagate(flog, (start_s, end_s))
-    except AnalysisError:
+    if not linear_errors.applies(flog):
         return None
-    north, east = linear_errors.end_error_ne(coast)
-    if paper_axes:
-        return np.array([north, east])
-    c, s = np.cos(course_rad), np.sin(course_rad)
-    return np.array([c * north + s * east, -s * north + c * east])
+    north, east = linear_errors.end_error_ne(linear_errors.propagate(flog, (start_s, end_s)))
+    return np.array([north, east] if paper_axes else flog.hold.along_cross_inbound(north, east))
 
 
 def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
@@ -268,7 +263,7 @@ def compare(flog: FlightLog, dt: float = 1.0) -> Comparison:
     if flog.hold.turn == "right":
         extended = run_model(flog, legs, dt, earth_rate_terms(flog))
         earth_rate_end = np.array([extended.error_north_m[-1], extended.error_east_m[-1]])
-    linear_end = _linear_end(flog, start, end, course, paper_axes)
+    linear_end = _linear_end(flog, start, end, paper_axes)
     model_t = np.r_[0.0, model.time_s]
     model_m = np.c_[np.r_[0.0, model.error_north_m], np.r_[0.0, model.error_east_m]]
     at_end = error_at(err, end)

@@ -58,8 +58,8 @@ class LinearCoast:
     psi_n_rad: np.ndarray
 
 
-def _gyro_matrix(model: ImuModel, source: str) -> np.ndarray:
-    """``A = I + S + M`` of the gyro; AnalysisError for a model with any other error term."""
+def unpropagated_terms(model: ImuModel) -> list[str]:
+    """The IMU error terms of ``model`` this module does not propagate (empty: it applies)."""
     others = {"the IMU's random processes": model.is_random,
               "imu.gyro.bias_deg_h": np.any(model.gyro.bias),
               "imu.gyro.g_sensitivity_deg_h_g": np.any(model.g_sensitivity),
@@ -67,10 +67,20 @@ def _gyro_matrix(model: ImuModel, source: str) -> np.ndarray:
               "imu.accel.misalignment or scale_factor_ppm": np.any(
                   model.accel.scale_misalignment != np.eye(3)),
               "imu.accel.bias_ug": np.any(model.accel.bias)}
-    for key, present in others.items():
-        if present:
-            raise AnalysisError(f"{source}: {key} is set; linear_errors propagates the gyro "
-                                "scale factor and misalignment only")
+    return [key for key, present in others.items() if present]
+
+
+def applies(flog: FlightLog) -> bool:
+    """True when the log has IMU samples and its IMU only has terms this module propagates."""
+    return len(flog.imu) > 0 and not unpropagated_terms(ImuModel.from_config(flog.scenario.imu))
+
+
+def _gyro_matrix(model: ImuModel, source: str) -> np.ndarray:
+    """``A = I + S + M`` of the gyro; AnalysisError for a model with any other error term."""
+    others = unpropagated_terms(model)
+    if others:
+        raise AnalysisError(f"{source}: {others[0]} is set; linear_errors propagates the gyro "
+                            "scale factor and misalignment only")
     return model.gyro.scale_misalignment
 
 
@@ -173,4 +183,5 @@ def end_error_ne(coast: LinearCoast) -> tuple[float, float]:
     return float(coast.error_n_m[-1, 0]), float(coast.error_n_m[-1, 1])
 
 
-__all__ = ["LinearCoast", "propagate", "end_error_ne", "BLOCK_S"]
+__all__ = ["LinearCoast", "propagate", "applies", "unpropagated_terms", "end_error_ne",
+           "BLOCK_S"]

@@ -33,9 +33,8 @@ def _axes_to_ne(c: Comparison, first_m: np.ndarray,
     """North, east of an error given on the comparison's axes (along/cross when not N/E)."""
     if c.axes == ("north_m", "east_m"):
         return first_m, second_m
-    course = c.flog.hold.inbound_course_rad
-    return (first_m * np.cos(course) - second_m * np.sin(course),
-            first_m * np.sin(course) + second_m * np.cos(course))
+    hold = c.flog.hold
+    return hold.from_hold_frame(first_m, hold.side * second_m)  # cross: right of the course
 
 
 def draw_fig2(c: Comparison, out_png: Path):

@@ -152,17 +152,19 @@ def write_tables(rows: Sequence[dict], out_dir: Path) -> tuple[Path, Path]:
     return md, csv_path
 
 
-def run_one(name: str, out_dir: Path, overrides: list[str], reports: bool) -> tuple[dict, Path]:
-    """Fly one scenario of the set, read its log back and compare it; its row and log path."""
+def run_one(name: str, out_dir: Path, overrides: list[str],
+            reports: bool) -> tuple[dict, Comparison | None]:
+    """Fly one scenario of the set, read its log back and compare it; its row and the
+    comparison (None if the flight ended early)."""
     s = scenario_io.load(HERE / f"{name}.toml", overrides)
     mcap = out_dir / f"{name}.mcap"
     result = execute(s, mcap)
     if result.error is not None:
-        return failed_row(name, f"flight ended early: {result.error}"), mcap
+        return failed_row(name, f"flight ended early: {result.error}"), None
     c = compare(load_log(mcap))
     if reports:
         write_comparison(c, out_dir / name)
-    return row(c), mcap
+    return row(c), c
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -187,14 +189,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in names:
         start = time.perf_counter()
         try:
-            r, mcap = run_one(name, out, args.set, not args.no_reports)
+            r, c = run_one(name, out, args.set, not args.no_reports)
         except ImuEmulatorError as exc:
-            r, mcap = failed_row(name, str(exc)), None
+            r, c = failed_row(name, str(exc)), None
         rows.append(r)
         print(f"{name}: {r['verdict']} ({time.perf_counter() - start:.0f} s)", flush=True)
-        if args.docs and name == "default" and mcap is not None and not r["error"]:
-            write_comparison(compare(load_log(mcap)), args.docs,
-                             markdown_name="paper_comparison.md")
+        if args.docs and name == "default" and c is not None:
+            write_comparison(c, args.docs, markdown_name="paper_comparison.md")
     md, csv_path = write_tables(rows, out)
     print(md.read_text())
     print(f"tables: {md}, {csv_path}")
