@@ -449,7 +449,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
 
 def apply_overrides(raw: dict, overrides: list[str]) -> dict:
     """A copy of ``raw`` with each ``key=value`` override set (validated later with the rest)."""
-    out = _deep_merge({}, raw)
+    out = dict(raw)  # each table on an override's path is copied below before it is written
     for text in overrides:
         path, value = parse_override(text)
         node = out

@@ -53,7 +53,6 @@ import math
 import os
 import struct
 import tempfile
-import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,8 +132,7 @@ def load_settings(model: str) -> AircraftSettings:
     """Read ``aircraft/<model>.toml``; FlightError naming the file and the missing key."""
     path = scenario_schema.AIRCRAFT_DIR / f"{model}.toml"
     try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
+        raw = scenario_schema.load_aircraft_settings(model)
     except FileNotFoundError:
         raise FlightError(f"{path}: no such aircraft settings file") from None
     try:

@@ -113,12 +113,6 @@ class Population:
     def term(self, name: str) -> TermDistribution | None:
         return next((t for t in self.terms if t.term == name), None)
 
-    def with_term(self, dist: TermDistribution) -> "Population":
-        """This population with one term's distribution added or replaced."""
-        kept = [t for t in self.terms if t.term != dist.term] + [dist]
-        order = list(POPULATION_TERMS)
-        return Population(tuple(sorted(kept, key=lambda t: order.index(t.term))), self.seed)
-
     def standard_draws(self, runs: np.ndarray, term: str) -> np.ndarray:
         """(B, *shape) standard draws of one term for the runs (N(0, 1) for normal, U(-1, 1)
         for uniform, zeros for fixed), from the term's own stream of each run."""
