@@ -9,8 +9,11 @@ and what is allowed.
 
 import dataclasses
 import math
+import re
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -33,12 +36,52 @@ def faa_leg_time_s(altitude_ft: float) -> float:
     return 60.0 if altitude_ft <= 14000.0 else 90.0
 
 
-def spec(default: Any, *, lo: float | None = None, hi: float | None = None,
-         lo_open: bool = False, choices: tuple | None = None, shape: tuple = (),
-         doc: str = "") -> Any:
-    """A scenario key: default, bounds (closed unless ``lo_open``), choices, array shape."""
-    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "shape": shape,
+# Small-angle keys (mounting, cross-axis misalignment, initial attitude sigmas) are used to
+# first order: sin a = a, cos a = 1, R = I + [a x]. The second-order term dropped, a^2 / 2, is
+# a / 2 of the term kept, so up to 0.05 rad (2.9 deg) the model is right to 2.5 % of itself.
+SMALL_ANGLE_MAX_RAD = 0.05
+SMALL_ANGLE_MAX_URAD = SMALL_ANGLE_MAX_RAD * 1e6
+# A run name becomes file names inside --out: a plain file stem, nothing a shell or a file
+# system treats specially.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+NAME_ALLOWED = ("a plain file stem: 1 to 100 of A-Z a-z 0-9 _ . + -, starting with a letter "
+                "or digit")
+# log_time is int64 nanoseconds from 1970 (it overflows in 2262): an epoch up to 2200 leaves
+# every flight this schema allows inside it.
+EPOCH_YEARS = (1970, 2200)
+EPOCH_ALLOWED = (f"an ISO-8601 time with a zone, years {EPOCH_YEARS[0]} to {EPOCH_YEARS[1] - 1}"
+                 ", e.g. '2026-06-01T12:00:00Z'")
+
+
+def _is_name(value: str) -> bool:
+    return NAME_PATTERN.fullmatch(value) is not None
+
+
+def _is_epoch(value: str) -> bool:
+    try:
+        moment = datetime.fromisoformat(value)
+    except ValueError:
+        return False
+    return (moment.tzinfo is not None
+            and EPOCH_YEARS[0] <= moment.astimezone(UTC).year < EPOCH_YEARS[1])
+
+
+def _meta(*, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+          choices: tuple | None = None, shape: tuple = (), special: tuple = (),
+          divides: tuple = (), check: Callable[[Any], bool] | None = None,
+          allowed: str = "", doc: str = "") -> dict:
+    return {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "shape": shape,
+            "special": special, "divides": divides, "check": check, "allowed": allowed,
             "doc": doc}
+
+
+def spec(default: Any, **meta: Any) -> Any:
+    """A scenario key: its default and its rules (:func:`_meta`): bounds ``lo``/``hi`` (closed
+    unless ``lo_open``; per entry for an array), ``choices``, array ``shape``, ``special``
+    values allowed outside the bounds (``-1 = the inbound course``), ``divides``: keys whose
+    rate this rate must divide into a whole number, ``check``: a predicate on the value, with
+    ``allowed`` saying what it accepts."""
+    meta = _meta(**meta)
     if isinstance(default, list):
         return field(default_factory=lambda: [row.copy() if isinstance(row, list) else row
                                               for row in default], metadata=meta)
@@ -72,7 +115,7 @@ class HoldConfig:
 
 @dataclass(frozen=True)
 class ApproachConfig:
-    heading_deg: float = spec(-1.0, lo=-1.0, hi=360.0,
+    heading_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
                               doc="arrival true heading; -1 = the inbound course (direct entry)")
     minutes_to_fix: float = spec(2.0, lo=0.5, hi=30.0, doc="en-route time before the fix")
 
@@ -98,7 +141,8 @@ class FlightConfig:
 
 @dataclass(frozen=True)
 class GyroConfig:
-    misalignment: list = spec(_zeros(3, 3), shape=(3, 3),
+    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+                              hi=SMALL_ANGLE_MAX_RAD,
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
     scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
     bias_deg_h: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
@@ -113,7 +157,8 @@ class GyroConfig:
 
 @dataclass(frozen=True)
 class AccelConfig:
-    misalignment: list = spec(_zeros(3, 3), shape=(3, 3),
+    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+                              hi=SMALL_ANGLE_MAX_RAD,
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
     scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
     bias_ug: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
@@ -129,12 +174,13 @@ class AccelConfig:
 class ImuConfig:
     preset: str = spec("perfect", choices=tuple(PRESETS),
                        doc="base error model; explicit imu keys override it")
-    rate_hz: float = spec(100.0, lo=1.0, hi=2000.0,
+    rate_hz: float = spec(100.0, lo=1.0, hi=2000.0, divides=("flight.rate_hz",),
                           doc="IMU sample rate; must divide flight.rate_hz")
     output_word: str = spec("float64", choices=("float32", "float64"),
                             doc="precision of the increments the IMU outputs (remainder "
                                 "carried); every preset but perfect sets float32")
-    mounting_urad: list = spec(_zeros(3), shape=(3,),
+    mounting_urad: list = spec(_zeros(3), shape=(3,), lo=-SMALL_ANGLE_MAX_URAD,
+                               hi=SMALL_ANGLE_MAX_URAD,
                                doc="IMU-to-body mounting error, small angles (roll, pitch, yaw)")
     gyro: GyroConfig = field(default_factory=GyroConfig)
     accel: AccelConfig = field(default_factory=AccelConfig)
@@ -169,13 +215,14 @@ class BaroConfig:
 class FilterConfig:
     states: int = spec(15, choices=(15, 21, 27),
                        doc="15; 21 adds gyro and accel scale factors; 27 also gyro misalignment")
-    covariance_rate_hz: float = spec(10.0, lo=0.1, hi=2000.0, doc="covariance propagation rate")
+    covariance_rate_hz: float = spec(10.0, lo=0.1, hi=2000.0, divides=("imu.rate_hz",),
+                                     doc="covariance propagation rate; must divide imu.rate_hz")
     init_position_sigma_m: float = spec(1.0, lo=0.0, lo_open=True, doc="initial 1-sigma, per axis")
     init_velocity_sigma_mps: float = spec(0.05, lo=0.0, lo_open=True,
                                           doc="initial 1-sigma, per axis")
-    init_attitude_sigma_urad: float = spec(100.0, lo=0.0, lo_open=True,
+    init_attitude_sigma_urad: float = spec(100.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
                                            doc="initial roll/pitch 1-sigma")
-    init_heading_sigma_urad: float = spec(1000.0, lo=0.0, lo_open=True,
+    init_heading_sigma_urad: float = spec(1000.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
                                           doc="initial heading 1-sigma")
 
 
@@ -183,18 +230,24 @@ class FilterConfig:
 class NavConfig:
     init: str = spec("truth", choices=("truth", "drawn"),
                      doc="truth: zero initial error; drawn: from the initial covariance")
-    output_hz: float = spec(10.0, lo=1.0, hi=1000.0, doc="rate of /nav/state and /nav/error")
+    output_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("imu.rate_hz",),
+                            doc="rate of /nav/state and /nav/error; must divide imu.rate_hz")
     filter: FilterConfig = field(default_factory=FilterConfig)
 
 
 @dataclass(frozen=True)
 class RecordConfig:
     imu_ros: bool = spec(True, doc="also write /imu/ros as ROS 2 sensor_msgs/msg/Imu")
-    imu_ros_hz: float = spec(10.0, lo=0.0, hi=1000.0,
-                             doc="/imu/ros rate (block-mean rates); 0 = every IMU sample")
-    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, doc="rate of /truth/state")
+    imu_ros_hz: float = spec(10.0, lo=0.0, lo_open=True, hi=1000.0, special=(0.0,),
+                             divides=("imu.rate_hz",),
+                             doc="/imu/ros rate (block-mean rates), must divide imu.rate_hz; "
+                                 "0 = every IMU sample")
+    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("flight.rate_hz",),
+                           doc="rate of /truth/state; must divide flight.rate_hz")
     fix_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0,
-                         doc="rate of /truth/fix and /nav/fix (map tracks)")
+                         divides=("flight.rate_hz", "nav.output_hz"),
+                         doc="rate of /truth/fix and /nav/fix (map tracks); must divide "
+                             "nav.output_hz")
     imu_samples_per_message: int = spec(10, lo=1, hi=1000,
                                         doc="consecutive IMU samples in each /imu message")
 
@@ -212,16 +265,17 @@ class MonteCarloConfig:
                           doc="filter: the GPS/baro-aided ESKF; free_inertial: mechanize only")
     batch_memory_mb: float = spec(1024.0, lo=16.0,
                                   doc="memory bound of one batch of runs (IMU samples + nav)")
-    population: dict = field(default_factory=dict, metadata={
-        "lo": None, "hi": None, "lo_open": False, "choices": None, "shape": (),
-        "doc": "per error term a distribution; schema in imu_emulator.montecarlo.population"})
+    population: dict = field(default_factory=dict, metadata=_meta(
+        doc="per error term a distribution; schema in imu_emulator.montecarlo.population"))
 
 
 @dataclass(frozen=True)
 class Scenario:
-    name: str = spec("scenario", doc="run name; defaults to the file's stem")
+    name: str = spec("scenario", check=_is_name, allowed=NAME_ALLOWED,
+                     doc="run name, the stem of the files written; defaults to the file's stem")
     seed: int = spec(0, lo=0, doc="seeds every random stage")
-    epoch_utc: str = spec("2026-06-01T12:00:00Z", doc="UTC time of t = 0")
+    epoch_utc: str = spec("2026-06-01T12:00:00Z", check=_is_epoch, allowed=EPOCH_ALLOWED,
+                          doc="UTC time of t = 0")
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
     hold: HoldConfig = field(default_factory=HoldConfig)
     approach: ApproachConfig = field(default_factory=ApproachConfig)
@@ -242,36 +296,46 @@ class Scenario:
 
 
 def _allowed(meta: dict, typ: type) -> str:
+    if meta["allowed"]:
+        return meta["allowed"]
     if meta["choices"]:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
-    if meta["shape"]:
-        kind = "a list of 3 numbers" if meta["shape"] == (3,) else "a 3x3 list of numbers"
-        return kind
     bounds = []
     if meta["lo"] is not None:
         bounds.append(f"{'>' if meta['lo_open'] else '>='} {meta['lo']:g}")
     if meta["hi"] is not None:
         bounds.append(f"<= {meta['hi']:g}")
+    if meta["shape"]:
+        kind = "a list of 3 numbers" if meta["shape"] == (3,) else "a 3x3 list of numbers"
+        return kind + (", each " + " and ".join(bounds) if bounds else "")
     name = {int: "an integer", float: "a number", str: "a string", bool: "true or false"}.get(
         typ, typ.__name__)
-    return name + (" " + " and ".join(bounds) if bounds else "")
+    text = name + (" " + " and ".join(bounds) if bounds else "")
+    return " or ".join([f"{v:g}" for v in meta["special"]] + [text])
 
 
 def _is_number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
-def _check_shape(value: Any, shape: tuple) -> bool:
+def _in_bounds(x: float, meta: dict) -> bool:
+    lo, hi = meta["lo"], meta["hi"]
+    return ((lo is None or x > lo or (x == lo and not meta["lo_open"]))
+            and (hi is None or x <= hi))
+
+
+def _check_shape(value: Any, shape: tuple, meta: dict) -> bool:
     if len(shape) == 1:
-        return isinstance(value, list) and len(value) == shape[0] and all(map(_is_number, value))
+        return (isinstance(value, list) and len(value) == shape[0]
+                and all(_is_number(x) and _in_bounds(x, meta) for x in value))
     return (isinstance(value, list) and len(value) == shape[0]
-            and all(_check_shape(row, shape[1:]) for row in value))
+            and all(_check_shape(row, shape[1:], meta) for row in value))
 
 
 def _coerce(value: Any, typ: type, meta: dict) -> Any:
     """The value converted to the key's type, or None if it is not allowed."""
     if meta["shape"]:
-        if not _check_shape(value, meta["shape"]):
+        if not _check_shape(value, meta["shape"], meta):
             return None
         return [[float(x) for x in row] for row in value] if len(meta["shape"]) == 2 else [
             float(x) for x in value]
@@ -291,12 +355,11 @@ def _coerce(value: Any, typ: type, meta: dict) -> Any:
             return None
     if meta["choices"] and value not in meta["choices"]:
         return None
-    lo, hi = meta["lo"], meta["hi"]
-    if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
+    if meta["check"] is not None and not meta["check"](value):
         return None
-    if hi is not None and value > hi:
-        return None
-    return value
+    if value in meta["special"]:
+        return value
+    return value if _in_bounds(value, meta) else None
 
 
 def _build(cls: type, table: dict, prefix: str, source: str) -> Any:
@@ -417,13 +480,73 @@ def _check_misalignment_diagonal(s: Scenario, source: str) -> None:
                                 "must be zero (scale factor errors go in scale_factor_ppm)")
 
 
+def _leaf_fields(cls: type, prefix: str = ""):
+    """(dotted key, field) of every key of a config dataclass, tables flattened."""
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(f.type):
+            yield from _leaf_fields(f.type, prefix + f.name + ".")
+        else:
+            yield prefix + f.name, f
+
+
+def _value(s: Scenario, key: str) -> Any:
+    node = s
+    for part in key.split("."):
+        node = getattr(node, part)
+    return node
+
+
 def check_rates(s: Scenario, source: str) -> None:
-    """The IMU samples whole JSBSim steps: ``flight.rate_hz`` a whole multiple of
-    ``imu.rate_hz``."""
-    ratio = s.flight.rate_hz / s.imu.rate_hz
-    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-        raise ScenarioError(f"{source}: imu.rate_hz = {s.imu.rate_hz:g}: must divide "
-                            f"flight.rate_hz = {s.flight.rate_hz:g} by a whole number")
+    """Every rate with ``divides`` in its rules divides those keys' rates by a whole number, so
+    its samples fall exactly on theirs (the IMU samples whole JSBSim steps, the navigator
+    outputs whole IMU samples, the log decimates whole rows)."""
+    for key, f in _leaf_fields(Scenario):
+        rate = _value(s, key)
+        for target in f.metadata["divides"]:
+            if rate in f.metadata["special"]:
+                continue
+            ratio = _value(s, target) / rate
+            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                raise ScenarioError(f"{source}: {key} = {rate:g}: must divide {target} = "
+                                    f"{_value(s, target):g} by a whole number")
+
+
+def _event_order(bound: float | str, cycles: int) -> int | None:
+    """Rank of an event bound along the flight (hold_entry starts segment 1); None for a
+    time in seconds, which only the flight places among the events."""
+    if not isinstance(bound, str):
+        return None
+    if bound.startswith("segment:"):
+        return int(bound[8:])
+    return {"hold_entry": 1, "hold_exit": 4 * cycles + 1, "exit_straight_end": 4 * cycles + 2
+            }[bound]
+
+
+def _check_outages(s: Scenario, source: str) -> None:
+    """Outage windows the planned flight can hold, before it flies: events it will have
+    (segments 1 to 4 x hold.cycles; exit_straight_end only with exit.straight_min > 0), and
+    every window's end after its start when both are times or both events."""
+    last = 4 * s.hold.cycles
+    for i, window in enumerate(s.gps.outage):
+        key = f"gps.outage[{i}]"
+        for name, bound in (("start", window.start), ("end", window.end)):
+            order = _event_order(bound, s.hold.cycles)
+            if order is not None and bound.startswith("segment:") and order > last:
+                raise ScenarioError(f"{source}: {key}.{name} = {bound!r}: this hold has "
+                                    f"segment:1 to segment:{last} (hold.cycles = "
+                                    f"{s.hold.cycles})")
+            if bound == "exit_straight_end" and s.exit.straight_min == 0.0:
+                raise ScenarioError(f"{source}: {key}.{name} = {bound!r}: this flight has no "
+                                    "exit straight (exit.straight_min = 0)")
+        start, end = window.start, window.end
+        ranks = (_event_order(start, s.hold.cycles), _event_order(end, s.hold.cycles))
+        if None not in ranks:
+            start, end = ranks
+        elif isinstance(window.start, str) or isinstance(window.end, str):
+            continue  # a time against an event: placed by the flight (gnss.resolve_outages)
+        if end <= start:
+            raise ScenarioError(f"{source}: {key}: end = {window.end!r} must come after "
+                                f"start = {window.start!r}")
 
 
 def from_dict(raw: dict, source: str = "<scenario>") -> Scenario:
@@ -431,6 +554,7 @@ def from_dict(raw: dict, source: str = "<scenario>") -> Scenario:
     scenario = _build(Scenario, _resolve_preset(raw, source), "", source)
     _check_misalignment_diagonal(scenario, source)
     check_rates(scenario, source)
+    _check_outages(scenario, source)
     return _check_flight_envelope(scenario, source)
 
 
@@ -521,11 +645,7 @@ def keys_markdown() -> str:
 
 
 def _key_rows(cls: type, prefix: str, rows: list[str]) -> None:
-    for f in dataclasses.fields(cls):
-        key = prefix + f.name
-        if dataclasses.is_dataclass(f.type):
-            _key_rows(f.type, key + ".", rows)
-            continue
+    for key, f in _leaf_fields(cls, prefix):
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         allowed = "list of {start, end}" if key == "gps.outage" else (
             "table" if isinstance(default, dict) else _allowed(f.metadata, f.type))

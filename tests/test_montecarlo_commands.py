@@ -26,6 +26,9 @@ preset = "perfect"
 rate_hz = 5.0
 [nav]
 output_hz = 1.0
+filter.covariance_rate_hz = 5.0
+[record]
+imu_ros_hz = 5.0
 [[gps.outage]]
 start = "hold_entry"
 end = "hold_exit"

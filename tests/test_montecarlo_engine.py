@@ -174,7 +174,9 @@ ANALYTIC_POPULATION = {"gyro": {"misalignment": {
 
 def test_analytic_distribution_short_hold():
     """10,000 free-inertial runs of a 1-cycle hold at a 5 Hz IMU, 1 Hz output."""
-    s = short_scenario(imu={"preset": "perfect", "rate_hz": 5.0}, nav={"output_hz": 1.0},
+    s = short_scenario(imu={"preset": "perfect", "rate_hz": 5.0},
+                       nav={"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}},
+                       record={"imu_ros_hz": 5.0},
                        montecarlo={"navigator": "free_inertial",
                                    "population": ANALYTIC_POPULATION})
     analytic_check(s, fly(s), 10_000)

@@ -37,7 +37,9 @@ def case():
     s = scenario_io.from_dict({
         "name": "short", "seed": 5, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
-        "imu": {"preset": "perfect", "rate_hz": 5.0}, "nav": {"output_hz": 1.0},
+        "imu": {"preset": "perfect", "rate_hz": 5.0},
+        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}},
+        "record": {"imu_ros_hz": 5.0},
         "montecarlo": {"navigator": "free_inertial"}})
     return s, fly(s)
 

@@ -47,6 +47,53 @@ def test_each_class_of_mistake_has_its_line(tmp_path, text, expected):
     assert expected in one_line_error(tmp_path, text)
 
 
+@pytest.mark.parametrize(("override", "expected"), [
+    ('name="../x"', "name = '../x': must be a plain file stem"),
+    ("name='/tmp/x'", "name = '/tmp/x': must be a plain file stem"),
+    ('name=""', "name = '': must be a plain file stem"),
+    ('name=".hidden"', "name = '.hidden': must be a plain file stem"),
+    ('name="a\\nb"', "name = 'a\\nb': must be a plain file stem"),
+    ('name="' + "n" * 101 + '"', "must be a plain file stem: 1 to 100"),
+    # rates whose samples would not fall on the samples they are taken from
+    ("nav.output_hz=1000", "nav.output_hz = 1000: must divide imu.rate_hz = 100"),
+    ("nav.output_hz=30", "nav.output_hz = 30: must divide imu.rate_hz = 100"),
+    ("record.truth_hz=1000", "record.truth_hz = 1000: must divide flight.rate_hz = 200"),
+    ("record.imu_ros_hz=7", "record.imu_ros_hz = 7: must divide imu.rate_hz = 100"),
+    ("record.fix_hz=3", "record.fix_hz = 3: must divide flight.rate_hz = 200"),
+    ("record.fix_hz=20", "record.fix_hz = 20: must divide nav.output_hz = 10"),
+    ("nav.filter.covariance_rate_hz=30",
+     "nav.filter.covariance_rate_hz = 30: must divide imu.rate_hz = 100"),
+    ("approach.heading_deg=-0.5", "approach.heading_deg = -0.5: must be -1 or a number >= 0"),
+    ("imu.mounting_urad=[1e9,0,0]", "imu.mounting_urad = [1000000000.0, 0, 0]: must be a list "
+                                    "of 3 numbers, each >= -50000 and <= 50000"),
+    ("imu.gyro.misalignment=[[0,0,0.1],[0,0,0],[0,0,0]]", "each >= -0.05 and <= 0.05"),
+    ("nav.filter.init_heading_sigma_urad=1e9", "must be a number > 0 and <= 50000"),
+    ('epoch_utc="9999-01-01T00:00:00Z"', "epoch_utc = '9999-01-01T00:00:00Z': must be an "
+                                         "ISO-8601 time with a zone, years 1970 to 2199"),
+    ('epoch_utc="2026-06-01T12:00:00"', "epoch_utc = '2026-06-01T12:00:00': must be an ISO"),
+    # outage windows the planned flight cannot hold
+    ("gps.outage=[{start=100,end=50}]", "gps.outage[0]: end = 50.0 must come after start = 100"),
+    ('gps.outage=[{start="hold_exit",end="hold_entry"}]',
+     "gps.outage[0]: end = 'hold_entry' must come after start = 'hold_exit'"),
+    ('gps.outage=[{start="segment:99",end="hold_exit"}]',
+     "gps.outage[0].start = 'segment:99': this hold has segment:1 to segment:20 (hold.cycles = 5)"),
+    ('gps.outage=[{start="hold_entry",end="exit_straight_end"}]',
+     "gps.outage[0].end = 'exit_straight_end': this flight has no exit straight"),
+])
+def test_no_silent_substitution(tmp_path, override, expected):
+    assert expected in one_line_error(tmp_path, "", [override])
+
+
+@pytest.mark.parametrize("override", [
+    "record.imu_ros_hz=0", "approach.heading_deg=-1", "approach.heading_deg=0",
+    "nav.output_hz=50", "record.truth_hz=200", "record.fix_hz=5", 'name="run-2.b_c+d"',
+    "imu.mounting_urad=[50000,-50000,0]", 'epoch_utc="2199-12-31T23:00:00+00:00"',
+    'gps.outage=[{start="segment:2",end="segment:20"}]', "gps.outage=[{start=0,end=1e6}]",
+    'gps.outage=[{start=100,end="hold_exit"}]'])
+def test_the_edges_of_what_is_allowed_load(tmp_path, override):
+    load_text(tmp_path, "", [override])
+
+
 def test_speed_above_the_faa_limit_flies_when_explicitly_allowed(tmp_path):
     s = load_text(tmp_path, "[hold]\nspeed_kias = 210.0\nallow_speed_above_faa_limit = true\n")
     assert s.hold.speed_kias == 210.0
