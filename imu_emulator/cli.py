@@ -11,6 +11,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from imu_emulator import __version__
 from imu_emulator.errors import ImuEmulatorError
 
 EXIT_BAD_INPUT = 2
@@ -101,6 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="imu-emulator",
         description="Flight tests of inertial coast through GPS outages in holding patterns.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in (_add_run, _add_info, _add_replay, _add_report, _add_montecarlo, _add_spec,
                 _add_sweep):
@@ -163,6 +165,23 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_command(args.grid, dask=args.dask, out_dir=args.out)
 
 
+def check_paths(args: argparse.Namespace) -> None:
+    """The output paths of a command usable before it starts: ``--out`` a folder or nothing
+    yet (it is created), ``--rerun``/``--save`` a file in a folder that exists."""
+    out = getattr(args, "out", None)
+    if out is not None and os.path.exists(out) and not os.path.isdir(out):
+        raise ImuEmulatorError(f"--out {out}: is a file; must be a folder (created if missing)")
+    for flag in ("rerun", "save"):
+        target = getattr(args, flag, None)
+        if target is None:
+            continue
+        folder = os.path.dirname(target) or "."
+        if os.path.isdir(target) or not os.path.isdir(folder):
+            problem = "is a folder" if os.path.isdir(target) else f"folder {folder} does not exist"
+            raise ImuEmulatorError(f"--{flag} {target}: {problem}; must be a file in an existing "
+                                   "folder")
+
+
 def _end_process(status: int) -> NoReturn:
     """End the process now, without the interpreter's teardown: its garbage collection of
     the objects numba and LLVM made took 0.2 s of a 4 s ``run`` (measured). Every file the
@@ -177,6 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Called without ``argv``, as the installed command is, ``run`` ends the process itself."""
     args = build_parser().parse_args(argv)
     try:
+        check_paths(args)
         status = args.func(args)
     except ImuEmulatorError as exc:
         print(f"imu-emulator: {exc}", file=sys.stderr)

@@ -587,17 +587,28 @@ def apply_overrides(raw: dict, overrides: list[str]) -> dict:
     return out
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file's table; ScenarioError naming the file if it cannot be read as one."""
+    try:
+        return tomllib.loads(path.read_bytes().decode("utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such {what} file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{path}: is a folder; must be a {what} file (TOML)") from None
+    except PermissionError:
+        raise ScenarioError(f"{path}: not readable (permission denied)") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start}); a {what} file is "
+                            "TOML, which is UTF-8") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Read, override and validate a scenario file."""
     path = Path(path)
     source = str(path)
-    try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ScenarioError(f"{source}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    raw = read_toml(path, "scenario")
     raw.setdefault("name", path.stem)
     if overrides:
         raw = apply_overrides(raw, overrides)
@@ -653,6 +664,6 @@ def _key_rows(cls: type, prefix: str, rows: list[str]) -> None:
         rows.append(f"| `{key}` | `{shown}` | {allowed} | {f.metadata.get('doc', '')} |")
 
 
-__all__ = ["check_rates", "keys_markdown", "Scenario", "load", "from_dict", "to_toml",
+__all__ = ["check_rates", "read_toml", "keys_markdown", "Scenario", "load", "from_dict", "to_toml",
            "apply_overrides", "faa_max_holding_kias", "faa_leg_time_s", "load_aircraft_settings",
            "available_aircraft"]

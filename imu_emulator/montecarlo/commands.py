@@ -21,6 +21,7 @@ import numpy as np
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight import Flight, fly
+from imu_emulator.imu import ImuModel
 from imu_emulator.montecarlo import study, sweep
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.population import (
@@ -28,7 +29,7 @@ from imu_emulator.montecarlo.population import (
     check_quantization,
     population_from_config,
 )
-from imu_emulator.montecarlo.spec import invert_spec, spec_text
+from imu_emulator.montecarlo.spec import invert_spec, spec_runs, spec_text
 from imu_emulator.scenario import Scenario
 
 
@@ -84,6 +85,10 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
     """
     _check_runs(runs, "--runs")
     s, population = _load(path, overrides, navigator)
+    if not population.terms and not ImuModel.from_config(s.imu).is_random:
+        raise ScenarioError(f"{path}: montecarlo.population is empty and the IMU has no "
+                            "random process: every run would be the same unit; give a "
+                            "[montecarlo.population] table")
     flight = _fly(s)
     if flight is None:
         return 1
@@ -115,6 +120,7 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
     _check_runs(runs, "--runs")
     s, _ = _load(path, overrides, navigator)
     hal = s.containment.hal_m if hal_m is None else hal_m
+    spec_runs(hal_m=hal, risk=risk, runs=runs)
     flight = _fly(s)
     if flight is None:
         return 1

@@ -161,6 +161,25 @@ def _class_rows(shared, population, sigma_crit, hal_m, batch_runs, dask, confide
     return tuple(rows)
 
 
+def spec_runs(*, hal_m: float, risk: float, runs: int | None,
+              confidence: float = statistics.DEFAULT_CONFIDENCE) -> int:
+    """The Monte Carlo size of a spec inversion (None: ceil(10 / risk), at least
+    :func:`minimum_runs`); ImuEmulatorError, before anything flies, for arguments it cannot
+    answer (the flag's name, its value and what is allowed)."""
+    for flag, value, ok, allowed in (
+            ("--hal", hal_m, math.isfinite(hal_m) and hal_m > 0.0, "a number of metres > 0"),
+            ("--risk", risk, 0.0 < risk < 1.0, "a probability in (0, 1)"),
+            ("confidence", confidence, 0.0 < confidence < 1.0, "in (0, 1)")):
+        if not ok:
+            raise ImuEmulatorError(f"spec: {flag} = {value:g}: must be {allowed}")
+    needed = minimum_runs(risk, confidence)
+    n = runs or max(math.ceil(EXPECTED_EXCEEDANCES / risk), needed)
+    if n < needed:
+        raise ImuEmulatorError(f"spec: --runs = {n}: too few to bound a risk of {risk:g} with "
+                               f"{confidence:.0%} confidence; need at least {needed}")
+    return n
+
+
 def invert_spec(scenario: Scenario, flight: Flight, *, hal_m: float, risk: float,
                 runs: int | None = None, confidence: float = statistics.DEFAULT_CONFIDENCE,
                 use_filter: bool | None = None, dask=None, batch_runs: int | None = None,
@@ -178,14 +197,7 @@ def invert_spec(scenario: Scenario, flight: Flight, *, hal_m: float, risk: float
     use_filter : None follows ``montecarlo.navigator``.
     dask, batch_runs, on_batch : as :func:`imu_emulator.montecarlo.study.monte_carlo`.
     """
-    if not (0.0 < risk < 1.0 and hal_m > 0.0 and 0.0 < confidence < 1.0):
-        raise ImuEmulatorError(f"spec: hal = {hal_m}, risk = {risk}, confidence = "
-                               f"{confidence}: need hal > 0 and risk, confidence in (0, 1)")
-    needed = minimum_runs(risk, confidence)
-    n = runs or max(math.ceil(EXPECTED_EXCEEDANCES / risk), needed)
-    if n < needed:
-        raise ImuEmulatorError(f"spec: runs = {n}: too few to bound a risk of {risk:g} with "
-                               f"{confidence:.0%} confidence; need at least {needed}")
+    n = spec_runs(hal_m=hal_m, risk=risk, runs=runs, confidence=confidence)
     t = time.perf_counter()
     population = misalignment_population(REFERENCE_SIGMA, scenario.seed)
     shared = prepare(scenario, flight, population, use_filter=use_filter)

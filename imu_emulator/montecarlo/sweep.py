@@ -24,7 +24,6 @@ early gets a row with its error and no statistics.
 import dataclasses
 import itertools
 import json
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -68,12 +67,7 @@ def _override(key: str, value: object) -> str:
 def load_grid(path: str | Path) -> tuple[list[Cell], int]:
     """The grid's cells (every scenario validated) and its runs per cell."""
     path = Path(path)
-    try:
-        grid = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such grid file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    grid = scenario_io.read_toml(path, "grid")
     for key in grid:
         if key not in GRID_KEYS:
             raise ScenarioError(f"{path}: {key}: unknown key; allowed: {', '.join(GRID_KEYS)}")

@@ -8,6 +8,7 @@ The web viewer and its gRPC server are the Rerun executable shipped in rerun-sdk
 import importlib.util
 import json
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -142,13 +143,22 @@ def _serve_until_interrupted(rrd: Path, *, web_port: int, grpc_port: int) -> Non
     process, url = serve_web(rrd, web_port=web_port, grpc_port=grpc_port)
     print(f"Serving {rrd} with the Rerun web viewer on {WEB_HOST} only:\n  {url}\n"
           "Ctrl-C stops it.")
+    # SIGTERM (timeout, a batch scheduler, a container stop) ends the serving as Ctrl-C does,
+    # so the viewer child is stopped and the temporary recording removed
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         process.wait()
     except KeyboardInterrupt:
         pass
     finally:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # one stop is enough
         process.terminate()
         process.wait()
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def replay(log_path: str | Path, *, save: str | Path | None = None, web: bool = False,

@@ -248,6 +248,16 @@ def load(path: str | Path) -> Log:
     return log
 
 
+def _run_state(result: Scan, epoch: int) -> str:
+    """``complete``, or for a whole file whose run stopped early, its ``error:`` events."""
+    ended = [e for e in _events(_by_topic(result).get("/events"), epoch, [])
+             if e.message.startswith("error:")]
+    if not ended:
+        return "complete"
+    return "file closed, run ended early: " + ", ".join(
+        f"{e.message} at {e.time_s:.3f} s" for e in ended)
+
+
 def info(path: str | Path) -> str:
     """A description of a log: state of the file, duration, channels with message counts and
     time spans, seed, versions and the scenario TOML."""
@@ -255,7 +265,8 @@ def info(path: str | Path) -> str:
     problems = result.problems + (_statistics_problems(result) if result.complete else [])
     scenario = result.metadata.get("scenario", {})
     epoch = epoch_ns(scenario.get("epoch_utc", "1970-01-01T00:00:00Z"))
-    lines = [f"{path}: " + ("complete" if not problems else "PARTIAL: " + "; ".join(problems))]
+    lines = [f"{path}: " + ("PARTIAL: " + "; ".join(problems) if problems
+                            else _run_state(result, epoch))]
     rows, spans = [], []
     for data in result.channels.values():
         times = np.concatenate([t for t, _ in data.pieces]) if data.pieces else np.zeros(0)
