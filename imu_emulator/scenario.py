@@ -420,7 +420,7 @@ def _resolve_preset(raw: dict, source: str) -> dict:
     if not isinstance(imu, dict):
         return raw
     name = imu.get("preset", "perfect")
-    if name not in PRESETS:
+    if not isinstance(name, str) or name not in PRESETS:
         raise ScenarioError(f"{source}: imu.preset = {name!r}: must be one of "
                             f"{', '.join(repr(p) for p in PRESETS)}")
     merged = {**raw, "imu": _deep_merge(PRESETS[name], imu)}
