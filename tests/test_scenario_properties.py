@@ -87,6 +87,10 @@ mutations = st.lists(st.sampled_from(KEYS + ["hold.nonsense", "nonsense", "imu.g
     min_size=1, max_size=3)
 
 
+def _string(text: str) -> str:
+    return json.dumps(text, ensure_ascii=False)  # a JSON string is a TOML basic string
+
+
 def _toml(value) -> str:
     """A TOML inline value (every float written so that it reads back as a float)."""
     if isinstance(value, bool):
@@ -95,18 +99,18 @@ def _toml(value) -> str:
         return ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
                 if math.isinf(value) else repr(value))
     if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)  # a JSON string is a TOML basic string
+        return _string(value)
     if isinstance(value, list):
         return "[" + ", ".join(_toml(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{json.dumps(k, ensure_ascii=False)} = {_toml(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{_string(k)} = {_toml(v)}" for k, v in value.items()) + "}"
     return str(value)
 
 
 def _file_text(changes: dict) -> str:
     """The base scenario with the changes, every key written dotted at the top level."""
     entries = {**BASE_KEYS, **changes}
-    return "".join(f"{'.'.join(json.dumps(p, ensure_ascii=False) for p in key.split('.'))} = {_toml(value)}\n"
+    return "".join(f"{'.'.join(map(_string, key.split('.')))} = {_toml(value)}\n"
                    for key, value in entries.items())
 
 
