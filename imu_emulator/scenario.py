@@ -49,6 +49,8 @@ NAME_ALLOWED = ("a plain file stem: 1 to 100 of A-Z a-z 0-9 _ . + -, starting wi
 # log_time is int64 nanoseconds from 1970 (it overflows in 2262): an epoch up to 2200 leaves
 # every flight this schema allows inside it.
 EPOCH_YEARS = (1970, 2200)
+# JSBSim's simulation/randomseed is a C int: a larger seed would wrap onto another one.
+JSBSIM_SEED_MAX = 2**31 - 1
 EPOCH_ALLOWED = (f"an ISO-8601 time with a zone, years {EPOCH_YEARS[0]} to {EPOCH_YEARS[1] - 1}"
                  ", e.g. '2026-06-01T12:00:00Z'")
 
@@ -273,7 +275,8 @@ class MonteCarloConfig:
 class Scenario:
     name: str = spec("scenario", check=_is_name, allowed=NAME_ALLOWED,
                      doc="run name, the stem of the files written; defaults to the file's stem")
-    seed: int = spec(0, lo=0, doc="seeds every random stage")
+    seed: int = spec(0, lo=0, hi=JSBSIM_SEED_MAX,
+                     doc="seeds every random stage (JSBSim's turbulence takes a 32-bit int)")
     epoch_utc: str = spec("2026-06-01T12:00:00Z", check=_is_epoch, allowed=EPOCH_ALLOWED,
                           doc="UTC time of t = 0")
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
@@ -295,6 +298,10 @@ class Scenario:
 # Validation
 
 
+def _bound_text(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() and abs(x) >= 1e6 else f"{x:g}"
+
+
 def _allowed(meta: dict, typ: type) -> str:
     if meta["allowed"]:
         return meta["allowed"]
@@ -302,9 +309,9 @@ def _allowed(meta: dict, typ: type) -> str:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     bounds = []
     if meta["lo"] is not None:
-        bounds.append(f"{'>' if meta['lo_open'] else '>='} {meta['lo']:g}")
+        bounds.append(f"{'>' if meta['lo_open'] else '>='} {_bound_text(meta['lo'])}")
     if meta["hi"] is not None:
-        bounds.append(f"<= {meta['hi']:g}")
+        bounds.append(f"<= {_bound_text(meta['hi'])}")
     if meta["shape"]:
         kind = "a list of 3 numbers" if meta["shape"] == (3,) else "a 3x3 list of numbers"
         return kind + (", each " + " and ".join(bounds) if bounds else "")

@@ -64,6 +64,8 @@ def test_each_class_of_mistake_has_its_line(tmp_path, text, expected):
     ("nav.filter.covariance_rate_hz=30",
      "nav.filter.covariance_rate_hz = 30: must divide imu.rate_hz = 100"),
     ("approach.heading_deg=-0.5", "approach.heading_deg = -0.5: must be -1 or a number >= 0"),
+    # JSBSim reads any seed above 2**31 - 1 as -2**31 (measured): two seeds, one turbulence
+    ("seed=2147483648", "seed = 2147483648: must be an integer >= 0 and <= 2147483647"),
     ("imu.mounting_urad=[1e9,0,0]", "imu.mounting_urad = [1000000000.0, 0, 0]: must be a list "
                                     "of 3 numbers, each >= -50000 and <= 50000"),
     ("imu.gyro.misalignment=[[0,0,0.1],[0,0,0],[0,0,0]]", "each >= -0.05 and <= 0.05"),
