@@ -169,8 +169,13 @@ def check_paths(args: argparse.Namespace) -> None:
     """The output paths of a command usable before it starts: ``--out`` a folder or nothing
     yet (it is created), ``--rerun``/``--save`` a file in a folder that exists."""
     out = getattr(args, "out", None)
-    if out is not None and os.path.exists(out) and not os.path.isdir(out):
-        raise ImuEmulatorError(f"--out {out}: is a file; must be a folder (created if missing)")
+    if out is not None:
+        existing = out  # the folder itself, or the nearest parent that exists
+        while not os.path.exists(existing) and os.path.dirname(existing) != existing:
+            existing = os.path.dirname(existing) or "."
+        if not os.path.isdir(existing):
+            raise ImuEmulatorError(f"--out {out}: {existing} is a file; must be a folder "
+                                   "(created if missing)")
     for flag in ("rerun", "save"):
         target = getattr(args, flag, None)
         if target is None:

@@ -18,6 +18,7 @@ from imu_emulator.record import LogWriter, package_versions, synthetic
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT = str(REPO / "scenarios" / "default.toml")
+MC = str(REPO / "scenarios" / "montecarlo_mid_range_1sigma.toml")
 EXE = str(Path(sys.executable).with_name("imu-emulator"))
 
 
@@ -78,16 +79,18 @@ def test_bad_files_and_paths(tmp_path):
     cases = [
         (("run", str(folder), "--out", out), f"{folder}: is a folder; must be a scenario file"),
         (("run", str(latin1), "--out", out), f"{latin1}: not UTF-8 text (byte 11)"),
-        (("run", DEFAULT, "--out", str(a_file)), f"--out {a_file}: is a file; must be a folder"),
+        (("run", DEFAULT, "--out", str(a_file)), f"--out {a_file}: {a_file} is a file; must be"),
+        (("run", DEFAULT, "--out", str(a_file / "sub")), f"--out {a_file / 'sub'}: {a_file} is a"),
         (("run", DEFAULT, "--out", out, "--rerun", str(tmp_path / "missing" / "r.rrd")),
          f"--rerun {tmp_path / 'missing' / 'r.rrd'}: folder {tmp_path / 'missing'} does not"),
         (("replay", "x.mcap", "--save", str(tmp_path / "missing" / "r.rrd")),
          "--save"),
-        (("report", "x.mcap", "--out", str(a_file)), f"--out {a_file}: is a file"),
+        (("report", "x.mcap", "--out", str(a_file)), f"--out {a_file}: {a_file} is a file"),
         (("spec", DEFAULT, "--out", out, "--risk", "2"), "--risk = 2: must be a probability"),
         (("spec", DEFAULT, "--out", out, "--hal", "-1"), "--hal = -1: must be a number of m"),
         (("montecarlo", DEFAULT, "--out", out),
          f"{DEFAULT}: montecarlo.population is empty and the IMU has no random process"),
+        (("spec", MC, "--out", out), f"{MC}: montecarlo.population: spec draws its own"),
         (("sweep", str(folder), "--out", out), f"{folder}: is a folder; must be a grid file"),
     ]
     for args, expected in cases:

@@ -88,6 +88,9 @@ def test_bad_population_stops_before_flying(short_file, tmp_path, flights):
 
 
 def test_spec_command_writes_the_answer(short_file, tmp_path, capsys):
+    with pytest.raises(ScenarioError, match="montecarlo.population: spec draws its own"):
+        commands.spec_command(str(short_file), hal_m=40.0, risk=0.05, out_dir=str(tmp_path))
+    short_file.write_text(SHORT.split("[montecarlo.population")[0])
     assert commands.spec_command(str(short_file), hal_m=40.0, risk=0.05, runs=60,
                                  out_dir=str(tmp_path)) == 0
     doc = json.loads((tmp_path / "short.spec.json").read_text())

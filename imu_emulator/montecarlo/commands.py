@@ -118,7 +118,11 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
     runs : None = ceil(10 / risk). The rest as :func:`montecarlo_command`.
     """
     _check_runs(runs, "--runs")
-    s, _ = _load(path, overrides, navigator)
+    s, population = _load(path, overrides, navigator)
+    if population.terms:
+        raise ScenarioError(f"{path}: montecarlo.population: spec draws its own population "
+                            "(every gyro cross-axis entry N(0, sigma^2)) and would ignore this "
+                            "one; remove it, or run montecarlo")
     hal = s.containment.hal_m if hal_m is None else hal_m
     spec_runs(hal_m=hal, risk=risk, runs=runs)
     flight = _fly(s)
