@@ -11,7 +11,7 @@ import dataclasses
 import math
 import re
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -487,11 +487,11 @@ def _check_misalignment_diagonal(s: Scenario, source: str) -> None:
                                 "must be zero (scale factor errors go in scale_factor_ppm)")
 
 
-def _leaf_fields(cls: type, prefix: str = ""):
+def leaf_fields(cls: type, prefix: str = "") -> Iterator[tuple[str, dataclasses.Field]]:
     """(dotted key, field) of every key of a config dataclass, tables flattened."""
     for f in dataclasses.fields(cls):
         if dataclasses.is_dataclass(f.type):
-            yield from _leaf_fields(f.type, prefix + f.name + ".")
+            yield from leaf_fields(f.type, prefix + f.name + ".")
         else:
             yield prefix + f.name, f
 
@@ -507,7 +507,7 @@ def check_rates(s: Scenario, source: str) -> None:
     """Every rate with ``divides`` in its rules divides those keys' rates by a whole number, so
     its samples fall exactly on theirs (the IMU samples whole JSBSim steps, the navigator
     outputs whole IMU samples, the log decimates whole rows)."""
-    for key, f in _leaf_fields(Scenario):
+    for key, f in leaf_fields(Scenario):
         rate = _value(s, key)
         for target in f.metadata["divides"]:
             if rate in f.metadata["special"]:
@@ -663,7 +663,7 @@ def keys_markdown() -> str:
 
 
 def _key_rows(cls: type, prefix: str, rows: list[str]) -> None:
-    for key, f in _leaf_fields(cls, prefix):
+    for key, f in leaf_fields(cls, prefix):
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         allowed = "list of {start, end}" if key == "gps.outage" else (
             "table" if isinstance(default, dict) else _allowed(f.metadata, f.type))
@@ -671,6 +671,6 @@ def _key_rows(cls: type, prefix: str, rows: list[str]) -> None:
         rows.append(f"| `{key}` | `{shown}` | {allowed} | {f.metadata.get('doc', '')} |")
 
 
-__all__ = ["check_rates", "read_toml", "keys_markdown", "Scenario", "load", "from_dict", "to_toml",
-           "apply_overrides", "faa_max_holding_kias", "faa_leg_time_s", "load_aircraft_settings",
-           "available_aircraft"]
+__all__ = ["check_rates", "read_toml", "leaf_fields", "keys_markdown", "Scenario", "load",
+           "from_dict", "to_toml", "apply_overrides", "faa_max_holding_kias", "faa_leg_time_s",
+           "load_aircraft_settings", "available_aircraft"]

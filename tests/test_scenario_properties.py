@@ -21,7 +21,7 @@ from imu_emulator.montecarlo.population import check_quantization, population_fr
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
 
 REPO = Path(__file__).resolve().parents[1]
-LEAVES = {key: f for key, f in scenario._leaf_fields(scenario.Scenario)}
+LEAVES = {key: f for key, f in scenario.leaf_fields(scenario.Scenario)}
 KEYS = sorted(LEAVES)
 BASE_KEYS = {"hold.cycles": 1, "approach.minutes_to_fix": 0.5}
 BASE = "[hold]\ncycles = 1\n[approach]\nminutes_to_fix = 0.5\n"
