@@ -49,6 +49,8 @@ NAME_ALLOWED = ("a plain file stem: 1 to 100 of A-Z a-z 0-9 _ . + -, starting wi
 # log_time is int64 nanoseconds from 1970 (it overflows in 2262): an epoch up to 2200 leaves
 # every flight this schema allows inside it.
 EPOCH_YEARS = (1970, 2200)
+# The LNAV guidance commands the bank this often; JSBSim steps a whole number of times between.
+GUIDANCE_HZ = 10.0
 # JSBSim's simulation/randomseed is a C int: a larger seed would wrap onto another one.
 JSBSIM_SEED_MAX = 2**31 - 1
 EPOCH_ALLOWED = (f"an ISO-8601 time with a zone, years {EPOCH_YEARS[0]} to {EPOCH_YEARS[1] - 1}"
@@ -70,18 +72,19 @@ def _is_epoch(value: str) -> bool:
 
 def _meta(*, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
           choices: tuple | None = None, shape: tuple = (), special: tuple = (),
-          divides: tuple = (), check: Callable[[Any], bool] | None = None,
-          allowed: str = "", doc: str = "") -> dict:
+          divides: tuple = (), multiple_of: float | None = None,
+          check: Callable[[Any], bool] | None = None, allowed: str = "", doc: str = "") -> dict:
     return {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "shape": shape,
-            "special": special, "divides": divides, "check": check, "allowed": allowed,
-            "doc": doc}
+            "special": special, "divides": divides, "multiple_of": multiple_of, "check": check,
+            "allowed": allowed, "doc": doc}
 
 
 def spec(default: Any, **meta: Any) -> Any:
     """A scenario key: its default and its rules (:func:`_meta`): bounds ``lo``/``hi`` (closed
     unless ``lo_open``; per entry for an array), ``choices``, array ``shape``, ``special``
     values allowed outside the bounds (``-1 = the inbound course``), ``divides``: keys whose
-    rate this rate must divide into a whole number, ``check``: a predicate on the value, with
+    rate this rate must divide into a whole number, ``multiple_of``: a fixed rate that must
+    divide this one, ``check``: a predicate on the value, with
     ``allowed`` saying what it accepts."""
     meta = _meta(**meta)
     if isinstance(default, list):
@@ -138,7 +141,8 @@ class WindConfig:
 
 @dataclass(frozen=True)
 class FlightConfig:
-    rate_hz: float = spec(200.0, lo=50.0, hi=1000.0, doc="JSBSim integration rate")
+    rate_hz: float = spec(200.0, lo=50.0, hi=1000.0, multiple_of=GUIDANCE_HZ,
+                          doc="JSBSim integration rate; a multiple of the 10 Hz guidance rate")
 
 
 @dataclass(frozen=True)
@@ -509,13 +513,20 @@ def check_rates(s: Scenario, source: str) -> None:
     outputs whole IMU samples, the log decimates whole rows)."""
     for key, f in leaf_fields(Scenario):
         rate = _value(s, key)
+        if rate in f.metadata["special"]:
+            continue
         for target in f.metadata["divides"]:
-            if rate in f.metadata["special"]:
-                continue
-            ratio = _value(s, target) / rate
-            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            if not _whole(_value(s, target) / rate):
                 raise ScenarioError(f"{source}: {key} = {rate:g}: must divide {target} = "
                                     f"{_value(s, target):g} by a whole number")
+        step = f.metadata["multiple_of"]
+        if step is not None and not _whole(rate / step):
+            raise ScenarioError(f"{source}: {key} = {rate:g}: must be a whole multiple of "
+                                f"{step:g}")
+
+
+def _whole(ratio: float) -> bool:
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
 
 
 def _event_order(bound: float | str, cycles: int) -> int | None:

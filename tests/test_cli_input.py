@@ -54,6 +54,7 @@ def refused(tmp_path: Path, *args: str) -> str:
     ("record.imu_ros_hz=7", "record.imu_ros_hz = 7: must divide imu.rate_hz = 100"),
     ("record.fix_hz=3", "record.fix_hz = 3: must divide flight.rate_hz = 200"),
     ("nav.filter.covariance_rate_hz=30", "nav.filter.covariance_rate_hz = 30: must divide"),
+    ("flight.rate_hz=55", "flight.rate_hz = 55: must be a whole multiple of 10"),
     ("approach.heading_deg=-0.5", "approach.heading_deg = -0.5: must be -1 or a number >= 0"),
     ("seed=2147483648", "seed = 2147483648: must be an integer >= 0 and <= 2147483647"),
     ("imu.mounting_urad=[1e9,0,0]", "imu.mounting_urad = [1000000000.0, 0, 0]: must be"),

@@ -63,6 +63,7 @@ def test_each_class_of_mistake_has_its_line(tmp_path, text, expected):
     ("record.fix_hz=20", "record.fix_hz = 20: must divide nav.output_hz = 10"),
     ("nav.filter.covariance_rate_hz=30",
      "nav.filter.covariance_rate_hz = 30: must divide imu.rate_hz = 100"),
+    ("flight.rate_hz=55", "flight.rate_hz = 55: must be a whole multiple of 10"),
     ("approach.heading_deg=-0.5", "approach.heading_deg = -0.5: must be -1 or a number >= 0"),
     # JSBSim reads any seed above 2**31 - 1 as -2**31 (measured): two seeds, one turbulence
     ("seed=2147483648", "seed = 2147483648: must be an integer >= 0 and <= 2147483647"),

@@ -19,6 +19,7 @@ import jsbsim
 import numpy as np
 
 from imu_emulator import earth
+from imu_emulator import scenario as scenario_schema  # (attributes read at call time)
 from imu_emulator.errors import FlightError
 from imu_emulator.flight.fdm import (
     AircraftSettings,
@@ -40,7 +41,6 @@ from imu_emulator.units import DEG_TO_RAD, FT_TO_M
 if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
     from imu_emulator.scenario import Scenario
 
-GUIDANCE_HZ = 10.0
 # In-flight fault limits: far outside anything the autopilot flies when healthy.
 ALTITUDE_FAULT_FT = 1000.0
 SPEED_FAULT_FRACTION = 0.35  # |KCAS - command| above this fraction of the command
@@ -128,7 +128,8 @@ class _Faults:
         self._altitude_ft = scenario.hold.altitude_ft
         self._kcas = scenario.hold.speed_kias
         self._kcas_filtered = scenario.hold.speed_kias
-        self._filter_gain = 1.0 / (SPEED_FAULT_FILTER_S * GUIDANCE_HZ)  # first-order lag
+        # first-order lag over the guidance updates
+        self._filter_gain = 1.0 / (SPEED_FAULT_FILTER_S * scenario_schema.GUIDANCE_HZ)
 
     def check(self, state: tuple[float, ...]) -> str | None:
         if not all(map(math.isfinite, state)):
@@ -201,7 +202,7 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     faults = _Faults(fdm, settings, scenario)
     plane = _LocalPlane(fdm, plan.hold)
     roll_cmd = property_nodes(fdm, ("ap/roll-cmd-rad",))[0]
-    steps = max(1, round(scenario.flight.rate_hz / GUIDANCE_HZ))
+    steps = max(1, round(scenario.flight.rate_hz / scenario_schema.GUIDANCE_HZ))
     dt = 1.0 / scenario.flight.rate_hz
     expected_s = plan.path.length_m / plan.tas_mps
     recorder = TruthRecorder(fdm, expected_rows=round(1.1 * expected_s / dt))
