@@ -540,6 +540,23 @@ def _event_order(bound: float | str, cycles: int) -> int | None:
             }[bound]
 
 
+def _check_outage_starts(s: Scenario, source: str) -> None:
+    """No window starts, in seconds, after the planned flight's end (an upper bound of its
+    duration, :func:`imu_emulator.flight.plan.duration_bound_s`)."""
+    starts = [(i, w.start) for i, w in enumerate(s.gps.outage) if not isinstance(w.start, str)]
+    if not starts:
+        return
+    from imu_emulator.flight.fdm import load_settings  # (flight imports this module)
+    from imu_emulator.flight.plan import duration_bound_s
+    from imu_emulator.flight.session import bank_margin_rad
+
+    bound = duration_bound_s(s, bank_margin_rad(load_settings(s.aircraft.model)))
+    for i, start in starts:
+        if bound is not None and start > bound:
+            raise ScenarioError(f"{source}: gps.outage[{i}].start = {start:g}: after the end "
+                                f"of the flight (at most {bound:.0f} s for this plan)")
+
+
 def _check_outages(s: Scenario, source: str) -> None:
     """Outage windows the planned flight can hold, before it flies: events it will have
     (segments 1 to 4 x hold.cycles; exit_straight_end only with exit.straight_min > 0), and
@@ -573,7 +590,9 @@ def from_dict(raw: dict, source: str = "<scenario>") -> Scenario:
     _check_misalignment_diagonal(scenario, source)
     check_rates(scenario, source)
     _check_outages(scenario, source)
-    return _check_flight_envelope(scenario, source)
+    resolved = _check_flight_envelope(scenario, source)
+    _check_outage_starts(resolved, source)
+    return resolved
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

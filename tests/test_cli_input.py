@@ -60,6 +60,8 @@ def refused(tmp_path: Path, *args: str) -> str:
     ("imu.mounting_urad=[1e9,0,0]", "imu.mounting_urad = [1000000000.0, 0, 0]: must be"),
     ('epoch_utc="9000-01-01T00:00:00Z"', "epoch_utc = '9000-01-01T00:00:00Z': must be"),
     ("gps.outage=[{start=900,end=300}]", "gps.outage[0]: end = 300.0 must come after start"),
+    ("gps.outage=[{start=1e5,end=2e5}]", "gps.outage[0].start = 100000: after the end of the "
+                                         "flight (at most 1452 s for this plan)"),
     ('gps.outage=[{start="segment:99",end="hold_exit"}]', "gps.outage[0].start = 'segment:99'"),
     ('gps.outage=[{start="hold_entry",end="exit_straight_end"}]',
      "gps.outage[0].end = 'exit_straight_end': this flight has no exit straight"),

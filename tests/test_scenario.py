@@ -76,6 +76,8 @@ def test_each_class_of_mistake_has_its_line(tmp_path, text, expected):
     ('epoch_utc="2026-06-01T12:00:00"', "epoch_utc = '2026-06-01T12:00:00': must be an ISO"),
     # outage windows the planned flight cannot hold
     ("gps.outage=[{start=100,end=50}]", "gps.outage[0]: end = 50.0 must come after start = 100"),
+    ("gps.outage=[{start=1e5,end=2e5}]", "gps.outage[0].start = 100000: after the end of the "
+                                         "flight (at most 1452 s for this plan)"),
     ('gps.outage=[{start="hold_exit",end="hold_entry"}]',
      "gps.outage[0]: end = 'hold_entry' must come after start = 'hold_exit'"),
     ('gps.outage=[{start="segment:99",end="hold_exit"}]',

@@ -200,3 +200,25 @@ def test_real_runs_at_the_edges_end_in_a_finite_verdict_or_one_line(tmp_path, ke
     figures = [v for v in summary["nav"].values() if isinstance(v, float)]
     if "verdict                         PASS" in done.stdout:
         assert done.returncode == 0 and figures and all(map(math.isfinite, figures))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(hold=st.fixed_dictionaries({
+    "cycles": st.integers(1, 50), "altitude_ft": st.floats(1000.0, 13500.0),
+    "max_bank_deg": st.floats(5.0, 45.0), "turn_rate_dps": st.floats(0.5, 6.0),
+    "leg_time_s": st.floats(0.0, 900.0), "turn": st.sampled_from(["left", "right"])}),
+       wind=st.fixed_dictionaries({"from_deg": st.floats(0.0, 360.0),
+                                   "speed_kt": st.floats(0.0, 100.0)}),
+       heading=st.one_of(st.just(-1.0), st.floats(0.0, 360.0)),
+       straight_min=st.floats(0.0, 120.0), start=st.floats(0.0, 1e6))
+def test_a_numeric_outage_start_is_planned_or_refused(tmp_path, hold, wind, heading,
+                                                      straight_min, start):
+    """The pre-flight plan of the flight's duration, over the holds the schema allows."""
+    path = tmp_path / "case.toml"
+    path.write_text(_file_text({**{f"hold.{k}": v for k, v in hold.items()},
+                                **{f"wind.{k}": v for k, v in wind.items()},
+                                "approach.heading_deg": heading,
+                                "exit.straight_min": straight_min,
+                                "gps.outage": [{"start": start, "end": 2e6}]}))
+    event(_outcome(path, [], ["gps.outage"]))

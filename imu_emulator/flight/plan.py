@@ -139,6 +139,41 @@ def _entry(kind: str, arrival_rad: float, R: float, L: float,
                                                                           0.5 * L)]
 
 
+# ISA sea level (ICAO Doc 7488): pressure, temperature, speed of sound, lapse rate, and the
+# exponent g0 / (L R) of the troposphere's pressure law.
+ISA_P0_PA, ISA_T0_K, ISA_A0_MPS = 101325.0, 288.15, 340.294
+ISA_LAPSE_K_M, ISA_EXPONENT = 0.0065, 5.25588
+AIR_GAMMA, AIR_R_J_KG_K = 1.4, 287.053
+# a flight flies its planned path within this factor of the time the path takes at the lowest
+# ground speed the wind allows (autopilot tracking, speed deviations)
+DURATION_MARGIN = 1.1
+
+
+def isa_tas_mps(cas_mps: float, pressure_altitude_m: float) -> float:
+    """True airspeed of a calibrated airspeed in the ISA troposphere: the impact pressure
+    ``qc = p0 ((1 + 0.2 (Vc/a0)^2)^3.5 - 1)`` (subsonic St Venant), then
+    ``M = sqrt(5 ((qc/p + 1)^(2/7) - 1))`` at the static pressure p of the altitude and
+    ``TAS = M sqrt(gamma R T)``."""
+    qc = ISA_P0_PA * ((1.0 + 0.2 * (cas_mps / ISA_A0_MPS) ** 2) ** 3.5 - 1.0)
+    t_k = ISA_T0_K - ISA_LAPSE_K_M * pressure_altitude_m
+    p_pa = ISA_P0_PA * (t_k / ISA_T0_K) ** ISA_EXPONENT
+    mach = math.sqrt(5.0 * ((qc / p_pa + 1.0) ** (2.0 / 7.0) - 1.0))
+    return mach * math.sqrt(AIR_GAMMA * AIR_R_J_KG_K * t_k)
+
+
+def duration_bound_s(scenario: Scenario, bank_margin_rad: float) -> float | None:
+    """An upper bound of the flight's duration before it flies: the planned path at the ISA
+    true airspeed of the holding speed, flown at the lowest ground speed the wind allows
+    (TAS - wind), times :data:`DURATION_MARGIN`; None when the wind could stop the aircraft
+    (a ground speed below a tenth of TAS)."""
+    h = scenario.hold
+    tas = isa_tas_mps(h.speed_kias * KT_TO_MPS, h.altitude_ft * FT_TO_M)
+    slowest = tas - scenario.wind.speed_kt * KT_TO_MPS
+    if slowest < 0.1 * tas:
+        return None
+    return DURATION_MARGIN * plan_flight(scenario, tas, bank_margin_rad).path.length_m / slowest
+
+
 def plan_flight(scenario: Scenario, tas_mps: float, bank_margin_rad: float) -> FlightPlan:
     """The ground path of a scenario for an aircraft flying ``tas_mps`` at the hold.
 

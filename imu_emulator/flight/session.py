@@ -71,7 +71,12 @@ def _guidance_gains(settings: AircraftSettings) -> tuple[LnavGains, float]:
     g = settings.guidance
     return (LnavGains(natural_frequency_rps=g["natural_frequency_rps"], damping=g["damping"],
                       intercept_deg=g["intercept_deg"], lookahead_s=g["lookahead_s"]),
-            g["bank_margin_deg"] * DEG_TO_RAD)
+            bank_margin_rad(settings))
+
+
+def bank_margin_rad(settings: AircraftSettings) -> float:
+    """Bank kept in reserve for tracking when the bank limit sizes the turns."""
+    return settings.guidance["bank_margin_deg"] * DEG_TO_RAD
 
 
 def prepare(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftSettings, FlightPlan]:

@@ -1,0 +1,35 @@
+"""The pre-flight bound of a flight's duration (outage windows starting after it are refused
+before flying): ISA true airspeed against JSBSim's own, and the bound against real flights."""
+
+import pytest
+
+from imu_emulator import scenario
+from imu_emulator.flight import fly
+from imu_emulator.flight.fdm import load_settings
+from imu_emulator.flight.plan import DURATION_MARGIN, duration_bound_s, isa_tas_mps
+from imu_emulator.flight.session import bank_margin_rad, prepare
+from imu_emulator.units import FT_TO_M, KT_TO_MPS
+
+SHORT = {"hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5}}
+
+
+def bound_of(s: scenario.Scenario) -> float:
+    return duration_bound_s(s, bank_margin_rad(load_settings(s.aircraft.model)))
+
+
+@pytest.mark.parametrize("path", ["scenarios/default.toml", "scenarios/paper_jet_230kias.toml"])
+def test_isa_true_airspeed_is_jsbsims(path):
+    s = scenario.load(path)
+    _, _, plan = prepare(s)  # JSBSim's velocities/vtrue-fps at the trimmed holding speed
+    tas = isa_tas_mps(s.hold.speed_kias * KT_TO_MPS, s.hold.altitude_ft * FT_TO_M)
+    assert tas == pytest.approx(plan.tas_mps, rel=5e-3)
+
+
+@pytest.mark.parametrize("wind", [{}, {"wind": {"from_deg": 0.0, "speed_kt": 30.0}}])
+def test_the_bound_holds_the_flown_flight(wind):
+    s = scenario.from_dict({**SHORT, **wind})
+    flown_s = float(fly(s).truth.time_s[-1])
+    # calm: the planned path at the planned speed, times the margin; wind: more, never less
+    assert flown_s < bound_of(s) < 1.5 * flown_s
+    if not wind:
+        assert bound_of(s) == pytest.approx(DURATION_MARGIN * flown_s, rel=0.01)
