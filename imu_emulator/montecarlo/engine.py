@@ -221,9 +221,8 @@ class BatchResult:
     values: dict[str, np.ndarray]
 
 
-def summarize(shared: Shared, runs: np.ndarray, navs: list[NavSolution],
-              values: dict[str, np.ndarray]) -> BatchResult:
-    """Horizontal error over the outage of each run (its end value, maximum and when)."""
+def outage_north_east(shared: Shared, navs: list[NavSolution]) -> tuple[np.ndarray, ...]:
+    """(B, w) north and east error of each run at the outage rows, m (module docstring)."""
     if navs[0].time_s.shape != shared.out_time_s.shape or not np.array_equal(
             navs[0].time_s, shared.out_time_s):
         raise ValueError("navigator output times differ from the prepared ones")
@@ -233,8 +232,15 @@ def summarize(shared: Shared, runs: np.ndarray, navs: list[NavSolution],
     x, y, z = geodetic_to_ecef(lat, lon, alt)  # (B, w) each
     dr_e = (x - shared.truth_r_e[:, 0], y - shared.truth_r_e[:, 1], z - shared.truth_r_e[:, 2])
     C = shared.C_en_rows  # column i of C_en is NED axis i in ECEF: dr_n,i = sum_j C_ji dr_e,j
-    north, east = (C[:, 0, i] * dr_e[0] + C[:, 1, i] * dr_e[1] + C[:, 2, i] * dr_e[2]
-                   for i in (0, 1))
+    return tuple(C[:, 0, i] * dr_e[0] + C[:, 1, i] * dr_e[1] + C[:, 2, i] * dr_e[2]
+                 for i in (0, 1))
+
+
+def summarize(shared: Shared, runs: np.ndarray, navs: list[NavSolution],
+              values: dict[str, np.ndarray]) -> BatchResult:
+    """Horizontal error over the outage of each run (its end value, maximum and when)."""
+    rows = shared.rows
+    north, east = outage_north_east(shared, navs)
     horizontal = np.hypot(north, east)
     worst = np.argmax(horizontal, axis=1)
     end = shared.end_row
@@ -295,4 +301,5 @@ def run_batch(shared: Shared, runs: np.ndarray, values: dict[str, np.ndarray],
 
 
 __all__ = ["RESULT_FIELDS", "BatchResult", "Shared", "batch_imu", "navigate_and_summarize",
-           "prepare", "run_batch", "runs_per_batch", "summarize", "unit_matrices"]
+           "outage_north_east", "prepare", "run_batch", "runs_per_batch", "summarize",
+           "unit_matrices"]
