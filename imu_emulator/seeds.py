@@ -4,7 +4,7 @@ and seed give byte-identical logs; a stage's draws do not depend on what other s
 import numpy as np
 
 # append only: indices are seeds
-STAGES = ("imu", "gnss", "baro", "nav_init", "flight", "population")
+STAGES = ("imu", "gnss", "baro", "nav_init", "flight", "population", "risk")
 
 
 def stage_seed(seed: int, stage: str) -> np.random.SeedSequence:

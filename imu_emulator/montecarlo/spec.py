@@ -229,17 +229,25 @@ def _angle(sigma: float) -> str:
     return f"{sigma / URAD_TO_RAD:8.2f} urad = {sigma * RAD_TO_ARCSEC:6.2f} arcsec"
 
 
+def spec_heading(scenario_name: str, window_s: np.ndarray, hal_m: float, condition: str
+                 ) -> list[str]:
+    """The two lines that open a spec table; ``condition`` follows the probability."""
+    start, end = window_s
+    return [f"spec for {scenario_name}: the largest 1-sigma gyro misalignment (each of the 6 "
+            "cross-axis entries N(0, sigma^2), independent; every other term as the scenario's "
+            "IMU)",
+            f"with P(max horizontal error in the outage {start:.0f}-{end:.0f} s > HAL "
+            f"{hal_m:.1f} m) {condition}:"]
+
+
 def spec_text(result: SpecResult, scenario_name: str) -> str:
     """The table printed by ``imu-emulator spec``."""
     r = result
-    start, end = r.window_s
     lo, hi = r.sigma_interval
     lines = [
-        f"spec for {scenario_name}: the largest 1-sigma gyro misalignment (each of the 6 "
-        "cross-axis entries N(0, sigma^2), independent; every other term as the scenario's IMU)",
-        f"with P(max horizontal error in the outage {start:.0f}-{end:.0f} s > HAL "
-        f"{r.hal_m:.1f} m) < {r.risk:g}, from {r.runs} runs "
-        f"({'filter' if r.use_filter else 'free_inertial'}):",
+        *spec_heading(scenario_name, r.window_s, r.hal_m,
+                      f"< {r.risk:g}, from {r.runs} runs "
+                      f"({'filter' if r.use_filter else 'free_inertial'})"),
         f"  estimate    {_angle(r.sigma_estimate)}   ({r.confidence:.0%} interval "
         f"{lo / URAD_TO_RAD:.2f} to {hi / URAD_TO_RAD:.2f} urad)",
         f"  spec limit  {_angle(r.sigma_bound)}   (P < {r.risk:g} with {r.confidence:.0%} "
@@ -259,4 +267,4 @@ def spec_text(result: SpecResult, scenario_name: str) -> str:
 
 
 __all__ = ["PAPER_CLASSES", "PaperClass", "SpecResult", "invert_spec", "minimum_runs",
-           "misalignment_population", "spec_text"]
+           "misalignment_population", "spec_heading", "spec_text"]

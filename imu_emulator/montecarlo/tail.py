@@ -128,10 +128,27 @@ def critical_radii(m: np.ndarray, J: np.ndarray, u: np.ndarray, r: float,
     w, N = len(m), len(u)
     if J_cond is None:
         J_cond, v = np.zeros((w, 2, 0)), np.zeros((N, 0))
+    # rows by increasing lower bound of their root, (r - |m_k|) / |J_k|_2 (any unit u has
+    # |J_k u| <= |J_k|_2), so the kernel stops at the first row that cannot cross first;
+    # conditioned terms move m_k by an amount the bound does not know: no stopping then
+    if J_cond.shape[2] == 0:
+        lower = (r - np.linalg.norm(m, axis=1)) / np.maximum(_spectral_norms(J), 1e-300)
+    else:
+        lower = np.full(w, -np.inf)
+    order = np.argsort(lower, kind="stable")
     out = np.empty(N)
-    _risk_kernels.critical_radii(*(np.ascontiguousarray(x, dtype=float)
-                                   for x in (m, J, u, J_cond, v)), float(r), out)
+    _risk_kernels.critical_radii(*(np.ascontiguousarray(x, dtype=float) for x in (
+        m[order], J[order], u, J_cond[order], v)), float(r), lower[order], out)
     return out
+
+
+def _spectral_norms(J: np.ndarray) -> np.ndarray:
+    """(w,) largest singular value of each (2, D) J_k: the root of the larger eigenvalue of
+    the 2x2 J_k J_k^T."""
+    G = np.einsum("wid,wjd->wij", J, J)
+    half_trace = 0.5 * (G[:, 0, 0] + G[:, 1, 1])
+    det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] ** 2
+    return np.sqrt(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0)))
 
 
 def chi2_tail(rho: np.ndarray, dims: int) -> np.ndarray:
@@ -169,6 +186,16 @@ def _directions(rng: np.random.Generator, count: int, dims: int) -> np.ndarray:
     return unit_directions(rng, count, dims)
 
 
+def principal_axes(J: np.ndarray) -> tuple[np.ndarray, int]:
+    """(D, D) right singular vectors of the stacked J (w, 2, D) (columns, by decreasing
+    singular value) and q, how many have a singular value above :data:`RANK_FRACTION` of the
+    largest (at least 1)."""
+    w, _, D = J.shape
+    _, s, Vt = np.linalg.svd(J.reshape(2 * w, D), full_matrices=True)
+    s = np.concatenate([s, np.zeros(D - s.size)])
+    return Vt.T, max(1, int(np.count_nonzero(s > RANK_FRACTION * s[0])))
+
+
 def directional_tail(m: np.ndarray, J: np.ndarray, r: float, rng: np.random.Generator,
                      count: int, J_cond: np.ndarray | None = None,
                      v: np.ndarray | None = None) -> TailProbability:
@@ -181,10 +208,7 @@ def directional_tail(m: np.ndarray, J: np.ndarray, r: float, rng: np.random.Gene
     epoch costs a 2-D sampler. The interval assumes independent directions (conservative for
     the stratified 1-D and 2-D ones).
     """
-    w, _, D = J.shape
-    _, s, Vt = np.linalg.svd(J.reshape(2 * w, D), full_matrices=False)
-    q = max(1, int(np.count_nonzero(s > RANK_FRACTION * s[0])))
-    V = Vt.T  # (D, D) when 2w >= D, else (D, 2w): dims beyond 2w have no effect
+    V, q = principal_axes(J)
     J_dir, J_rest = J @ V[:, :q], J @ V[:, q:]
     rest = rng.standard_normal((count, J_rest.shape[2]))
     if J_cond is not None:
@@ -194,4 +218,5 @@ def directional_tail(m: np.ndarray, J: np.ndarray, r: float, rng: np.random.Gene
 
 
 __all__ = ["TailProbability", "chi2_tail", "critical_radii", "directional_estimate",
-           "directional_tail", "gaussian_tail", "unit_directions"]
+           "directional_tail", "gaussian_tail", "principal_axes",
+           "unit_directions"]

@@ -1,0 +1,207 @@
+"""P(horizontal error > HAL) on the linear map, and its check by importance sampling of the full
+engine.
+
+On the map e_k = m_k + J_k z + noise_k x (:mod:`.linear`):
+
+- **at the outage end and at the worst epoch**: exact 2-D Gaussian integration
+  (:func:`.tail.gaussian_tail`, with its error bound) when every element is normal; else
+  directional sampling over the normal elements and the noise with the uniform elements drawn
+  plainly (:func:`.tail.directional_tail`, 95% interval). The worst epoch is the row of the
+  largest P, searched on every row (a grid of :data:`WORST_GRID` rows, refined between the
+  grid's neighbours of its best, when the outage has more rows); with uniform elements the
+  search uses the Gaussian of the same covariance (U(-1, 1) has variance 1/3) and the
+  probability at the row found is then sampled.
+- **largest error over the outage** (what the full engine's Monte Carlo and the spec count):
+  directional sampling over every row.
+
+The full engine checks the map's tail (:func:`full_importance`): units are drawn around the
+map's failure region and navigated by the full engine, each with its importance weight. With
+z_N = rho u the normal elements (rho^2 ~ chi^2_D, u uniform on the sphere), the proposal keeps
+u and draws rho from the chi distribution truncated below at c rho*(u), rho*(u) the map's
+critical radius along u (uniform elements drawn from their own distribution, the IMU's random
+processes by the engine from their run seed, both as in the population). The density ratio is
+then the truncation's mass,
+
+    w(z) = p(z) / q(z) = P(chi^2_D > (c rho*(u))^2),
+
+and mean(w 1[full engine's max error > HAL]) is unbiased for the full engine's P if the full
+engine never exceeds where the map says rho < c rho* (a linearization error under 1 - c =
+:data:`1 - SUPPORT_FACTOR <SUPPORT_FACTOR>`; the check reports the largest relative
+difference between the two engines over its units, which must stay below it).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from imu_emulator.montecarlo.batches import ProgressCallback, Task
+from imu_emulator.montecarlo.engine import Shared, runs_per_batch
+from imu_emulator.montecarlo.linear import LinearMap, unit_values
+from imu_emulator.montecarlo.population import Population
+from imu_emulator.montecarlo.study import MAX, run_tasks
+from imu_emulator.montecarlo.tail import (
+    Z95,
+    TailProbability,
+    critical_radii,
+    directional_tail,
+    gaussian_tail,
+    principal_axes,
+    unit_directions,
+)
+
+DIRECTIONS = 20000  # directional samples of a sampled probability
+WORST_GRID = 400
+SUPPORT_FACTOR = 0.97  # c: the proposal covers rho > c rho*
+IS_RUN_OFFSET = 1 << 41  # run indices (noise seeds) of the importance-sampled units
+UNIFORM_VARIANCE = 1.0 / 3.0
+
+
+@dataclass(frozen=True)
+class LinearRisk:
+    """P(horizontal error > HAL) on the linear map.
+
+    Attributes
+    ----------
+    at_end, at_worst : at the outage end and at the worst epoch (``worst_time_s``).
+    max_in_outage : of the largest error over the outage.
+    """
+
+    hal_m: float
+    at_end: TailProbability
+    at_worst: TailProbability
+    worst_time_s: float
+    max_in_outage: TailProbability
+
+
+def _split(lmap: LinearMap) -> tuple[np.ndarray, np.ndarray]:
+    """(w, 2, Dn + K) the normal elements and the noise; (w, 2, Du) the uniform elements."""
+    normal = np.array([d == "normal" for d in lmap.dists], dtype=bool)
+    return (np.concatenate([lmap.J[:, :, normal], lmap.noise], axis=2),
+            lmap.J[:, :, ~normal])
+
+
+def _sampled(lmap: LinearMap, rows: slice | np.ndarray, hal_m: float,
+             rng: np.random.Generator, count: int) -> TailProbability:
+    J_n, J_u = _split(lmap)
+    v = rng.uniform(-1.0, 1.0, (count, J_u.shape[2]))
+    return directional_tail(lmap.center[rows], J_n[rows], hal_m, rng, count, J_u[rows], v)
+
+
+def _gaussian_at(lmap: LinearMap, row: int, hal_m: float) -> TailProbability:
+    """The exact tail at a row, the uniform elements (if any) by a Gaussian of their
+    variance."""
+    J_n, J_u = _split(lmap)
+    cov = J_n[row] @ J_n[row].T + UNIFORM_VARIANCE * J_u[row] @ J_u[row].T
+    return gaussian_tail(lmap.center[row], cov, hal_m)
+
+
+def at_row(lmap: LinearMap, row: int, hal_m: float, rng: np.random.Generator,
+           count: int = DIRECTIONS) -> TailProbability:
+    """P(|e| > HAL) at one output row: exact if every element is normal, else sampled."""
+    if lmap.all_normal:
+        return _gaussian_at(lmap, row, hal_m)
+    return _sampled(lmap, slice(row, row + 1), hal_m, rng, count)
+
+
+def worst_row(lmap: LinearMap, hal_m: float) -> int:
+    """The row of the largest P(|e| > HAL) (module docstring)."""
+    w = len(lmap.time_s)
+    step = max(1, math.ceil(w / WORST_GRID))
+    grid = np.arange(0, w, step)
+
+    def best(rows: np.ndarray) -> int:
+        p = [_gaussian_at(lmap, int(k), hal_m).probability for k in rows]
+        return int(rows[int(np.argmax(p))])
+
+    k = best(grid)
+    return best(np.arange(max(0, k - step + 1), min(w, k + step))) if step > 1 else k
+
+
+def linear_risk(lmap: LinearMap, hal_m: float, rng: np.random.Generator,
+                count: int = DIRECTIONS) -> LinearRisk:
+    """P(error > HAL) at the outage end, at the worst epoch and of the largest error."""
+    worst = worst_row(lmap, hal_m)
+    return LinearRisk(hal_m=hal_m, at_end=at_row(lmap, lmap.end_row, hal_m, rng, count),
+                      at_worst=at_row(lmap, worst, hal_m, rng, count),
+                      worst_time_s=float(lmap.time_s[worst]),
+                      max_in_outage=_sampled(lmap, slice(None), hal_m, rng, count))
+
+
+@dataclass(frozen=True)
+class FullImportance:
+    """The full engine's P(max error in the outage > HAL) by importance sampling.
+
+    Attributes
+    ----------
+    estimate : mean(w 1[exceeds]) with its 95% normal interval (``method`` "importance").
+    units : units navigated; exceeding : how many exceeded.
+    linear_estimate : the same weighted estimator on the map's errors of the same units.
+    max_linearization : largest |full - map| / map of the units' max error.
+    support_ok : max_linearization < 1 - SUPPORT_FACTOR (the estimator's condition).
+    """
+
+    estimate: TailProbability
+    units: int
+    exceeding: int
+    linear_estimate: float
+    max_linearization: float
+    support_ok: bool
+
+
+def _weighted(contrib: np.ndarray) -> TailProbability:
+    n = contrib.size
+    p = float(contrib.mean())
+    se = float(contrib.std(ddof=1) / math.sqrt(n)) if n > 1 else math.inf
+    return TailProbability(p, max(p - Z95 * se, 0.0), p + Z95 * se, "importance", n)
+
+
+def proposal(lmap: LinearMap, hal_m: float, rng: np.random.Generator, count: int
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(count, D) standard draws around the map's failure region and their weights p / q
+    (module docstring), the map without the IMU's random processes. The normal elements are
+    first rotated onto the map's principal axes (:func:`.tail.principal_axes`): the
+    truncated radius is drawn in the q leading ones, the others plainly (weight 1)."""
+    normal = np.array([d == "normal" for d in lmap.dists], dtype=bool)
+    J_n, J_u = lmap.J[:, :, normal], lmap.J[:, :, ~normal]
+    V, q = principal_axes(J_n)
+    u = unit_directions(rng, count, q)
+    rest = rng.standard_normal((count, V.shape[1] - q))
+    v = rng.uniform(-1.0, 1.0, (count, J_u.shape[2]))
+    rho_star = critical_radii(lmap.center, J_n @ V[:, :q], u, hal_m,
+                              np.concatenate([J_n @ V[:, q:], J_u], axis=2),
+                              np.hstack([rest, v]))
+    weight = stats.chi2.sf(np.square(SUPPORT_FACTOR * rho_star), q)
+    # a direction that never reaches the HAL (weight 0) contributes 0: draw it untruncated
+    mass = np.where(weight > 0.0, weight, 1.0)
+    rho = np.sqrt(stats.chi2.isf(rng.uniform(size=count) * mass, q))
+    z = np.empty((count, len(lmap.dists)))
+    z[:, normal] = np.hstack([rho[:, None] * u, rest]) @ V.T
+    z[:, ~normal] = v
+    return z, weight
+
+
+def full_importance(shared: Shared, population: Population, lmap: LinearMap, hal_m: float,
+                    rng: np.random.Generator, count: int, *, dask=None,
+                    on_batch: ProgressCallback | None = None) -> FullImportance:
+    """P(max error in the outage > HAL) of the full engine by importance sampling
+    (module docstring); ``lmap`` is the population's map over the same flight."""
+    z, weight = proposal(lmap, hal_m, rng, count)
+    runs = IS_RUN_OFFSET + np.arange(count)
+    size = runs_per_batch(shared, shared.scenario.montecarlo.batch_memory_mb)
+    tasks = [Task(runs[i:i + size], unit_values(population, z[i:i + size]))
+             for i in range(0, count, size)]
+    result = run_tasks(shared, population, tasks, dask=dask, on_batch=on_batch)
+    full_max = result.fields[MAX]
+    linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
+    over = full_max > hal_m
+    gap = float(np.max(np.abs(full_max - linear_max) / linear_max))
+    return FullImportance(estimate=_weighted(weight * over), units=count,
+                          exceeding=int(over.sum()),
+                          linear_estimate=float(np.mean(weight * (linear_max > hal_m))),
+                          max_linearization=gap, support_ok=gap < 1.0 - SUPPORT_FACTOR)
+
+
+__all__ = ["DIRECTIONS", "FullImportance", "LinearRisk", "at_row", "full_importance",
+           "linear_risk", "proposal", "worst_row"]

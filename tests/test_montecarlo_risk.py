@@ -1,0 +1,190 @@
+"""The linear risk engine against the full engine on one real (short) JSBSim hold: the map
+reproduces full navigations of units at 3, 6 and 10 sigma (the linearization error), its noise
+part has the spread of fresh realizations, its tail agrees with the full engine's plain Monte
+Carlo (P ~ 1e-2; slow: 1e-3) and with the full engine's importance sampling at ~1e-5, and the
+spec inversion's answer is confirmed by the full engine."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy import optimize, stats
+
+from imu_emulator import scenario as scenario_io
+from imu_emulator.flight import fly
+from imu_emulator.montecarlo import statistics
+from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.linear import linear_map, outage_errors, unit_values
+from imu_emulator.montecarlo.linear_spec import invert_spec_linear
+from imu_emulator.montecarlo.population import population_from_config
+from imu_emulator.montecarlo.risk import at_row, full_importance, linear_risk
+from imu_emulator.montecarlo.spec import invert_spec
+from imu_emulator.montecarlo.study import MAX, monte_carlo
+from imu_emulator.montecarlo.tail import Z95, directional_tail, gaussian_tail
+
+LINEARIZATION_TOL = 2e-3  # |full - map| / |map| of a unit's max error to 10 sigma (1.0e-3 seen)
+POPULATION = {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4},
+                       "bias_deg_h": {"dist": "uniform", "bound": 0.3}},
+              "accel": {"bias_ug": {"dist": "normal", "sigma": 200.0}}}
+
+
+def short_scenario(navigator: str, imu: dict, population: dict):
+    return scenario_io.from_dict({
+        "name": "short", "seed": 5, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
+        "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
+        "imu": {"preset": "perfect", "rate_hz": 5.0, **imu}, "nav": {"output_hz": 1.0},
+        "montecarlo": {"navigator": navigator, "population": population}})
+
+
+@pytest.fixture(scope="module")
+def flight():
+    return fly(short_scenario("free_inertial", {}, {}))
+
+
+@pytest.fixture(scope="module")
+def case(flight):
+    """Free-inertial, misalignment + gyro bias (uniform) + accel bias, no random processes."""
+    s = short_scenario("free_inertial", {}, POPULATION)
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    return s, population, shared, linear_map(shared, population)
+
+
+@pytest.fixture(scope="module")
+def noisy(flight):
+    """The GPS-aided filter with ARW and Gauss-Markov gyro bias instability."""
+    s = short_scenario("filter", {"gyro": {"random_walk_deg_rh": [0.05] * 3,
+                                           "bias_instability_deg_h": [0.5] * 3}},
+                       {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4}}})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    return s, population, shared, linear_map(shared, population)
+
+
+def design_direction(lmap) -> np.ndarray:
+    """The unit direction of standard draws that moves the end error most."""
+    _, _, Vt = np.linalg.svd(lmap.J[lmap.end_row])
+    return Vt[0]
+
+
+@pytest.mark.parametrize("sigmas", [3.0, 6.0, 10.0])
+def test_map_reproduces_full_navigations(case, sigmas):
+    """Units at 3, 6, 10 sigma along the design direction and along each element alone."""
+    _, population, shared, lmap = case
+    D = len(lmap.names)
+    z = sigmas * np.vstack([design_direction(lmap), np.eye(D)])
+    full = outage_errors(shared, unit_values(population, z), len(z))
+    linear = lmap.errors(z)
+    gap = np.linalg.norm(full - linear, axis=2).max(axis=1)
+    size = np.linalg.norm(linear, axis=2).max(axis=1)
+    assert np.all(gap <= LINEARIZATION_TOL * size), (gap / size).max()
+
+
+def test_map_of_the_engines_own_runs(case):
+    """The map at a Monte Carlo's own draws gives that Monte Carlo's summary rows."""
+    _, population, shared, lmap = case
+    result = monte_carlo(shared, population, 50)
+    z = np.hstack([population.standard_draws(result.runs, t.term)[:, t.varying]
+                   for t in population.terms])
+    linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
+    np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
+
+
+def test_noise_part_has_the_spread_of_fresh_realizations(noisy):
+    """The map's noise covariance (64 realizations) against 64 others at the outage end: the
+    variance ratio inside the F(64, 64) 99.9% interval, per axis."""
+    _, population, shared, lmap = noisy
+    assert lmap.noise.shape[2] == 64
+    runs = np.arange(64)
+    centers = unit_values(population, np.zeros((64, len(lmap.names))))
+    fresh = outage_errors(shared, centers, 64, runs)[:, lmap.end_row] - lmap.center[
+        lmap.end_row]
+    ratio = np.diag(lmap.covariance(lmap.end_row) - lmap.J[lmap.end_row] @ lmap.J[
+        lmap.end_row].T) / np.mean(fresh**2, axis=0)
+    lo, hi = stats.f.ppf([0.0005, 0.9995], 64, 64)
+    assert np.all((lo < ratio) & (ratio < hi)), ratio
+
+
+def hal_for(lmap, risk: float) -> float:
+    """The HAL whose Gaussian tail at the outage end is ``risk`` (every term at its
+    variance)."""
+    gaussian = dataclasses.replace(lmap, dists=("normal",) * len(lmap.dists))
+    return optimize.brentq(lambda r: np.log(max(at_row(gaussian, lmap.end_row, r, None)
+                                                .probability, 1e-300) / risk), 1.0, 1e5)
+
+
+def test_exact_and_sampled_tails_agree(noisy):
+    """Every term normal (misalignment and the noise): the exact integral at the end row
+    inside the directional sampler's interval at that row, the worst epoch's at least the
+    end's, and the largest error over the outage at least the worst epoch's (within 3 of the
+    sampler's standard errors)."""
+    _, _, _, lmap = noisy
+    hal = hal_for(lmap, 1e-5)
+    k = lmap.end_row
+    exact = gaussian_tail(lmap.center[k], lmap.covariance(k), hal)
+    assert exact.upper - exact.lower < 1e-6 * exact.probability
+    J_n = np.concatenate([lmap.J, lmap.noise], axis=2)
+    sampled = directional_tail(lmap.center[k:k + 1], J_n[k:k + 1], hal,
+                               np.random.default_rng(2), 4000)
+    assert sampled.lower <= exact.probability <= sampled.upper
+    assert sampled.upper - sampled.lower < 1e-3 * exact.probability
+    risk = linear_risk(lmap, hal, np.random.default_rng(3))
+    assert risk.at_end.method == "exact"
+    assert risk.at_end.probability == pytest.approx(exact.probability, rel=1e-12)
+    assert risk.at_worst.probability >= risk.at_end.probability
+    se = (risk.max_in_outage.upper - risk.max_in_outage.probability) / Z95
+    assert risk.max_in_outage.probability + 3.0 * se >= risk.at_worst.probability
+
+
+def test_linear_and_full_plain_monte_carlo_agree_at_1e_2(case):
+    s, population, shared, lmap = case
+    hal = hal_for(lmap, 1e-2)
+    linear = linear_risk(lmap, hal, np.random.default_rng(4)).max_in_outage
+    full = statistics.exceedance(monte_carlo(shared, population, 3000).fields[MAX], hal)
+    assert full.count > 10
+    assert linear.lower <= full.upper and full.lower <= linear.upper, (linear, full)
+
+
+@pytest.mark.slow
+def test_linear_and_full_plain_monte_carlo_agree_at_1e_3(case):
+    s, population, shared, lmap = case
+    hal = hal_for(lmap, 1e-3)
+    linear = linear_risk(lmap, hal, np.random.default_rng(5)).max_in_outage
+    full = statistics.exceedance(monte_carlo(shared, population, 30000).fields[MAX], hal)
+    assert full.count > 10
+    assert linear.lower <= full.upper and full.lower <= linear.upper, (linear, full)
+
+
+def test_full_importance_sampling_confirms_1e_5(flight):
+    """The full engine's importance-sampled P at ~1e-5 covers the map's estimate (every term
+    normal: with uniform terms the proposal draws them plainly, and 200 units are too few
+    when the tail is theirs)."""
+    s = short_scenario("free_inertial", {}, {"gyro": {"misalignment": POPULATION["gyro"][
+        "misalignment"]}, "accel": POPULATION["accel"]})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    lmap = linear_map(shared, population)
+    hal = hal_for(lmap, 1e-5)
+    linear = linear_risk(lmap, hal, np.random.default_rng(6)).max_in_outage
+    assert 1e-6 < linear.probability < 1e-4
+    check = full_importance(shared, population, lmap, hal, np.random.default_rng(7), 200)
+    assert check.support_ok and check.exceeding > 20
+    assert check.estimate.lower <= linear.probability <= check.estimate.upper
+    assert check.estimate.upper - check.estimate.lower < linear.probability  # +-50% or better
+
+
+def test_spec_inversion_is_confirmed_and_matches_the_full_spec(flight):
+    """At risk 1e-2 the linear spec's sigma lies inside the full engine's plain-MC spec
+    interval (400 runs), and at 1e-6 the full engine's importance sampling covers the risk."""
+    s = short_scenario("free_inertial", {}, {})
+    full = invert_spec(s, flight, hal_m=40.0, risk=1e-2, runs=400)
+    linear = invert_spec_linear(s, flight, hal_m=40.0, risk=1e-2, directions=4000,
+                                confirm_units=0)
+    lo, hi = full.sigma_interval
+    assert lo <= linear.sigma_estimate <= hi
+    deep = invert_spec_linear(s, flight, hal_m=40.0, risk=1e-6, directions=4000,
+                              confirm_units=100)
+    c = deep.confirm
+    assert c.support_ok and c.estimate.lower <= 1e-6 <= c.estimate.upper
+    assert deep.sigma_interval[0] < deep.sigma_estimate < deep.sigma_interval[1]
+    assert deep.sigma_estimate < linear.sigma_estimate
