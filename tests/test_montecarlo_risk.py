@@ -136,21 +136,15 @@ def test_exact_and_sampled_tails_agree(noisy):
     assert risk.max_in_outage.probability + 3.0 * se >= risk.at_worst.probability
 
 
-def test_linear_and_full_plain_monte_carlo_agree_at_1e_2(case):
+@pytest.mark.parametrize(("risk", "runs", "seed"), [
+    (1e-2, 3000, 4), pytest.param(1e-3, 30000, 5, marks=pytest.mark.slow)])
+def test_linear_and_full_plain_monte_carlo_agree(case, risk, runs, seed):
+    """The map's P(max error > HAL) and the full engine's plain Monte Carlo (Clopper-Pearson):
+    the intervals overlap."""
     s, population, shared, lmap = case
-    hal = hal_for(lmap, 1e-2)
-    linear = linear_risk(lmap, hal, np.random.default_rng(4)).max_in_outage
-    full = statistics.exceedance(monte_carlo(shared, population, 3000).fields[MAX], hal)
-    assert full.count > 10
-    assert linear.lower <= full.upper and full.lower <= linear.upper, (linear, full)
-
-
-@pytest.mark.slow
-def test_linear_and_full_plain_monte_carlo_agree_at_1e_3(case):
-    s, population, shared, lmap = case
-    hal = hal_for(lmap, 1e-3)
-    linear = linear_risk(lmap, hal, np.random.default_rng(5)).max_in_outage
-    full = statistics.exceedance(monte_carlo(shared, population, 30000).fields[MAX], hal)
+    hal = hal_for(lmap, risk)
+    linear = linear_risk(lmap, hal, np.random.default_rng(seed)).max_in_outage
+    full = statistics.exceedance(monte_carlo(shared, population, runs).fields[MAX], hal)
     assert full.count > 10
     assert linear.lower <= full.upper and full.lower <= linear.upper, (linear, full)
 
