@@ -75,6 +75,9 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
                                           "population; P(error > HAL) with its interval")
     p.add_argument("scenario", help="scenario TOML file with a [montecarlo] population")
     _add_runs_options(p, "montecarlo.runs")
+    p.add_argument("--engine", choices=("linear", "full", "both"), default="full",
+                   help="full: the Monte Carlo; linear: the linear risk engine (exact or "
+                        "sampled tails down to 1e-7 and below); both (default: full)")
     p.set_defaults(func=_cmd_montecarlo)
 
 
@@ -85,7 +88,15 @@ def _add_spec(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--hal", type=float, metavar="M", help="alert limit, m "
                    "(default: containment.hal_m)")
     p.add_argument("--risk", type=float, default=1e-3, help="allowed P(exceed) (1e-3)")
-    _add_runs_options(p, "ceil(10 / risk)")
+    _add_runs_options(p, "ceil(10 / risk), --engine full only")
+    p.add_argument("--engine", choices=("linear", "full", "both"), default="both",
+                   help="both: root on the linear engine confirmed by the full engine's "
+                        "importance sampling; linear: no confirmation; full: plain Monte "
+                        "Carlo (default: both)")
+    p.add_argument("--directions", type=int, default=20000,
+                   help="directions of the linear engine's sampler (20000)")
+    p.add_argument("--confirm-units", type=int, default=100,
+                   help="full-engine units of the confirmation (100)")
     p.set_defaults(func=_cmd_spec)
 
 
@@ -146,7 +157,8 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from imu_emulator.montecarlo import montecarlo_command
 
     return montecarlo_command(args.scenario, runs=args.runs, dask=args.dask,
-                              overrides=args.set, out_dir=args.out, navigator=args.navigator)
+                              overrides=args.set, out_dir=args.out, navigator=args.navigator,
+                              engine=args.engine)
 
 
 def _cmd_spec(args: argparse.Namespace) -> int:
@@ -154,7 +166,8 @@ def _cmd_spec(args: argparse.Namespace) -> int:
 
     return spec_command(args.scenario, hal_m=args.hal, risk=args.risk, runs=args.runs,
                         dask=args.dask, overrides=args.set, out_dir=args.out,
-                        navigator=args.navigator)
+                        navigator=args.navigator, engine=args.engine,
+                        directions=args.directions, confirm_units=args.confirm_units)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:

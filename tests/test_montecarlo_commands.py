@@ -2,7 +2,10 @@
 bad input stopped with one line before anything flies, cells sharing a flight fly it once."""
 
 import json
+import subprocess
+import sys
 import textwrap
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -86,13 +89,53 @@ def test_bad_population_stops_before_flying(short_file, tmp_path, flights):
 
 def test_spec_command_writes_the_answer(short_file, tmp_path, capsys):
     assert commands.spec_command(str(short_file), hal_m=40.0, risk=0.05, runs=60,
-                                 out_dir=str(tmp_path)) == 0
+                                 out_dir=str(tmp_path), engine="full") == 0
     doc = json.loads((tmp_path / "short.spec.json").read_text())
     assert doc["runs"] == 60 and 0.0 < doc["sigma_bound"] <= doc["sigma_estimate"]
     assert [c["name"] for c in doc["classes"]] == ["very high-precision", "mid-range",
                                                     "low-cost"]
     assert pq.read_table(tmp_path / "short.spec.parquet").num_rows == 60
     assert "arcsec" in capsys.readouterr().out
+
+
+def test_spec_on_the_linear_engine_from_the_command_line(short_file, tmp_path):
+    """A real ``imu-emulator spec`` process at a risk of 1e-6: the linear engine's answer and
+    the full engine's confirmation, both printed, the JSON written."""
+    done = subprocess.run(
+        [str(Path(sys.executable).with_name("imu-emulator")), "spec", str(short_file),
+         "--risk", "1e-6", "--directions", "2000", "--confirm-units", "60", "--out",
+         str(tmp_path)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "linear engine" in done.stdout and "full engine" in done.stdout
+    doc = json.loads((tmp_path / "short.spec.json").read_text())
+    lo, hi = doc["sigma_interval"]
+    assert doc["engine"] == "both" and lo < doc["sigma_estimate"] < hi
+    confirm = doc["full_confirmation"]
+    assert confirm["units"] == 60 and confirm["support_ok"]
+    assert doc["plain_monte_carlo_runs_to_bound_risk"] == 2995731
+
+
+def test_montecarlo_both_engines(short_file, tmp_path, capsys):
+    assert commands.montecarlo_command(str(short_file), runs=400, out_dir=str(tmp_path),
+                                       engine="both") == 0
+    out = capsys.readouterr().out
+    assert "intervals overlap" in out and "linear engine" in out
+    lin = json.loads((tmp_path / "short.linear.json").read_text())
+    full = json.loads((tmp_path / "short.montecarlo.json").read_text())
+    assert lin["navigations"] == 13  # center + 2 x 6 cross-axis entries
+    assert abs(lin["p_exceed_max_in_outage"]["probability"]
+               - full["p_exceed_max_in_outage"]["probability"]) < 0.1
+
+
+def test_engine_options_are_checked_before_flying(short_file, tmp_path, flights):
+    with pytest.raises(ScenarioError, match="--runs = 5: applies to the full engine only"):
+        commands.montecarlo_command(str(short_file), runs=5, engine="linear",
+                                    out_dir=str(tmp_path))
+    with pytest.raises(ScenarioError, match="--runs = 5: applies to --engine full only"):
+        commands.spec_command(str(short_file), runs=5, out_dir=str(tmp_path))
+    with pytest.raises(ScenarioError, match="--confirm-units = 0: must be an integer >= 1"):
+        commands.spec_command(str(short_file), confirm_units=0, out_dir=str(tmp_path))
+    assert flights == []
 
 
 def test_sweep_cells_share_a_flight(short_file, tmp_path, capsys, flights):

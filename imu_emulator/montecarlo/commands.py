@@ -5,14 +5,15 @@ bad input raises ScenarioError / ImuEmulatorError before anything flies.
 Files written to ``out_dir``:
 
 - ``montecarlo``: ``<name>.montecarlo.parquet`` (one row per run) and ``<name>.montecarlo.json``
-  (the report);
-- ``spec``: ``<name>.spec.json`` (the answer, the classes) and ``<name>.spec.parquet`` (each
-  run's critical sigma);
+  (the report); with ``--engine linear|both`` also ``<name>.linear.json``;
+- ``spec``: ``<name>.spec.json`` (the answer, the classes) and, with ``--engine full``,
+  ``<name>.spec.parquet`` (each run's critical sigma);
 - ``sweep``: ``<grid>.sweep.parquet`` (one row per cell).
 """
 
 import json
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -23,13 +24,26 @@ from imu_emulator.errors import ScenarioError
 from imu_emulator.flight import Flight, fly
 from imu_emulator.montecarlo import study, sweep
 from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.linear import linear_map
+from imu_emulator.montecarlo.linear_spec import (
+    CONFIRM_UNITS,
+    invert_spec_linear,
+    linear_spec_text,
+)
 from imu_emulator.montecarlo.population import (
     Population,
     check_quantization,
     population_from_config,
 )
+from imu_emulator.montecarlo.risk import (
+    DIRECTIONS,
+    linear_report,
+    linear_report_text,
+    linear_risk,
+)
 from imu_emulator.montecarlo.spec import invert_spec, spec_text
 from imu_emulator.scenario import Scenario
+from imu_emulator.seeds import stage_rng
 
 
 def _progress(label: str):
@@ -68,10 +82,33 @@ def _check_runs(runs: int | None, key: str) -> None:
         raise ScenarioError(f"{key} = {runs}: must be an integer >= 1")
 
 
+ENGINES = ("linear", "full", "both")
+
+
+def _check_engine(engine: str, runs: int | None, default_runs_engine: str) -> None:
+    if engine not in ENGINES:
+        raise ScenarioError(f"--engine = {engine!r}: must be one of {', '.join(ENGINES)}")
+    if runs is not None and engine == "linear" and default_runs_engine == "full":
+        raise ScenarioError(f"--runs = {runs}: applies to the full engine only; --engine "
+                            "linear navigates the map's units, not a Monte Carlo")
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> dict:
+    t = time.perf_counter()
+    lmap = linear_map(shared, population)
+    answer = linear_risk(lmap, hal_m, stage_rng(s.seed, "risk"))
+    return linear_report(lmap, answer, time.perf_counter() - t)
+
+
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
                        overrides: Sequence[str] = (), out_dir: str = "runs",
-                       navigator: str | None = None) -> int:
-    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local]``.
+                       navigator: str | None = None, engine: str = "full") -> int:
+    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local] [--engine E]``.
 
     Parameters
     ----------
@@ -81,48 +118,98 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
     overrides : ``--set key=value`` strings.
     out_dir : output folder.
     navigator : None = ``montecarlo.navigator``; ``"filter"`` or ``"free_inertial"``.
+    engine : ``"full"`` (the Monte Carlo), ``"linear"`` (the linear risk engine,
+        :mod:`.risk`: ``<name>.linear.json``) or ``"both"``.
     """
     _check_runs(runs, "--runs")
+    _check_engine(engine, runs, "full")
     s, population = _load(path, overrides, navigator)
     flight = _fly(s)
     if flight is None:
         return 1
-    result = study.monte_carlo(prepare(s, flight, population), population,
-                               runs or s.montecarlo.runs, dask=dask,
-                               on_batch=_progress("runs"))
-    doc = study.report(result, s.containment.hal_m)
+    shared = prepare(s, flight, population)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
-    result.write_parquet(table)
-    summary.write_text(json.dumps(doc, indent=2) + "\n")
-    print(study.report_text(doc))
-    print(f"runs: {table}\nreport: {summary}")
+    hal = s.containment.hal_m
+    if engine in ("full", "both"):
+        result = study.monte_carlo(shared, population, runs or s.montecarlo.runs, dask=dask,
+                                   on_batch=_progress("runs"))
+        doc = study.report(result, hal)
+        table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
+        _write_json(summary, doc)
+        result.write_parquet(table)
+        print(study.report_text(doc))
+        print(f"runs: {table}\nreport: {summary}")
+    if engine in ("linear", "both"):
+        lin = _linear_study(s, shared, population, hal)
+        summary = out / f"{s.name}.linear.json"
+        _write_json(summary, lin)
+        print(linear_report_text(lin))
+        if engine == "both":
+            full, p = doc["p_exceed_max_in_outage"], lin["p_exceed_max_in_outage"]
+            overlap = p["lower"] <= full["upper"] and full["lower"] <= p["upper"]
+            print(f"linear vs full P(max in outage > HAL): intervals "
+                  f"{'overlap' if overlap else 'DO NOT overlap'}")
+        print(f"linear report: {summary}")
     return 0
 
 
 def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                  runs: int | None = None, dask: str | None = None, overrides: Sequence[str] = (),
-                 out_dir: str = "runs", navigator: str | None = None) -> int:
-    """``imu-emulator spec SCENARIO --hal 556 --risk 1e-3 [--runs N] [--dask ADDRESS|local]``.
+                 out_dir: str = "runs", navigator: str | None = None, engine: str = "both",
+                 directions: int = DIRECTIONS, confirm_units: int = CONFIRM_UNITS) -> int:
+    """``imu-emulator spec SCENARIO --hal 556 --risk 1e-7 [--engine E] [--runs N]``.
 
     Parameters
     ----------
     hal_m : horizontal alert limit, m; None = ``containment.hal_m``.
     risk : allowed probability of exceeding it.
-    runs : None = ceil(10 / risk). The rest as :func:`montecarlo_command`.
+    engine : ``"both"`` (root on the linear engine, confirmed by the full engine's
+        importance sampling, :mod:`.linear_spec`), ``"linear"`` (no confirmation) or
+        ``"full"`` (plain Monte Carlo inversion, :mod:`.spec`).
+    runs : full engine only; None = ceil(10 / risk).
+    directions, confirm_units : of the linear engine and of its confirmation.
+    The rest as :func:`montecarlo_command`.
     """
     _check_runs(runs, "--runs")
+    _check_engine(engine, runs, "full")
+    if engine == "both" and runs is not None:
+        raise ScenarioError(f"--runs = {runs}: applies to --engine full only (the linear "
+                            "engine's confirmation takes --confirm-units)")
+    for key, value, least in (("--directions", directions, 2),
+                              ("--confirm-units", confirm_units, 1)):
+        if value < least:
+            raise ScenarioError(f"{key} = {value}: must be an integer >= {least}")
     s, _ = _load(path, overrides, navigator)
     hal = s.containment.hal_m if hal_m is None else hal_m
     flight = _fly(s)
     if flight is None:
         return 1
+    out = Path(out_dir)
+    if engine != "full":
+        r = invert_spec_linear(s, flight, hal_m=hal, risk=risk, directions=directions,
+                               confirm_units=confirm_units if engine == "both" else 0,
+                               dask=dask)
+        c = r.confirm
+        doc = {"scenario": s.name, "engine": engine, "hal_m": hal, "risk": risk,
+               "navigator": "filter" if r.use_filter else "free_inertial",
+               "sigma_estimate": r.sigma_estimate, "sigma_interval": list(r.sigma_interval),
+               "map_navigations": r.map_navigations, "directions": r.directions,
+               "classes": [{"name": n, "f": f, "p_exceed_linear": p} for n, f, p in r.classes],
+               "full_confirmation": None if c is None else {
+                   **vars(c.estimate), "units": c.units, "exceeding": c.exceeding,
+                   "max_linearization": c.max_linearization, "support_ok": c.support_ok,
+                   "wall_s": r.confirm_s},
+               "plain_monte_carlo_runs_to_bound_risk": r.plain_runs,
+               "linear_wall_s": r.linear_s}
+        summary = out / f"{s.name}.spec.json"
+        _write_json(summary, doc)
+        print(linear_spec_text(r, s.name))
+        print(f"spec: {summary}")
+        return 0
     r = invert_spec(s, flight, hal_m=hal, risk=risk, runs=runs, dask=dask,
                     on_batch=_progress("runs"))
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {"scenario": s.name, "hal_m": hal, "risk": risk, "confidence": r.confidence,
+    doc = {"scenario": s.name, "engine": "full", "hal_m": hal, "risk": risk,
+           "confidence": r.confidence,
            "runs": r.runs, "navigator": "filter" if r.use_filter else "free_inertial",
            "sigma_estimate": r.sigma_estimate, "sigma_interval": list(r.sigma_interval),
            "sigma_bound": r.sigma_bound, "allowed_exceedances": r.allowed_exceedances,
@@ -132,7 +219,7 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                         "p_exceed": vars(c.population)} for c in r.classes],
            "wall_s": r.wall_s}
     summary, table = out / f"{s.name}.spec.json", out / f"{s.name}.spec.parquet"
-    summary.write_text(json.dumps(doc, indent=2) + "\n")
+    _write_json(summary, doc)
     import pyarrow as pa
     import pyarrow.parquet as pq
 

@@ -203,5 +203,42 @@ def full_importance(shared: Shared, population: Population, lmap: LinearMap, hal
                           max_linearization=gap, support_ok=gap < 1.0 - SUPPORT_FACTOR)
 
 
+def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float) -> dict:
+    """The linear engine's answer as a JSON-ready dict."""
+    end = lmap.J[lmap.end_row]  # (2, D) m per standard draw at the outage end
+    return {"engine": "linear", "hal_m": risk.hal_m, "navigations": lmap.navigations,
+            "noise_realizations": int(lmap.noise.shape[2]),
+            "p_exceed_at_outage_end": vars(risk.at_end),
+            "p_exceed_at_worst_epoch": vars(risk.at_worst),
+            "worst_epoch_time_s": risk.worst_time_s,
+            "p_exceed_max_in_outage": vars(risk.max_in_outage),
+            "center_error_m_at_outage_end": lmap.center[lmap.end_row].tolist(),
+            "sensitivity": [{"name": n, "dist": d, "north_m_per_draw": float(e[0]),
+                             "east_m_per_draw": float(e[1]), "curvature_m": float(c)}
+                            for n, d, e, c in zip(lmap.names, lmap.dists, end.T,
+                                                  lmap.curvature_m, strict=True)],
+            "wall_s": wall_s}
+
+
+def linear_report_text(doc: dict) -> str:
+    """The linear engine's report as printed by ``montecarlo --engine linear``."""
+    lines = [f"linear engine: {doc['navigations']} full navigations "
+             f"({doc['noise_realizations']} of them noise realizations), {doc['wall_s']:.1f} s"]
+    for label, key in (("at outage end", "p_exceed_at_outage_end"),
+                       (f"at worst epoch {doc['worst_epoch_time_s']:.0f} s",
+                        "p_exceed_at_worst_epoch"),
+                       ("max in outage", "p_exceed_max_in_outage")):
+        lines.append(f"  P({label} > HAL {doc['hal_m']:.1f} m) = "
+                     f"{TailProbability(**doc[key]).text()}")
+    if doc["sensitivity"]:
+        lines.append(f"  {'element':<32}{'dN':>10}{'dE':>10}{'2nd order':>11}   (m per 1-sigma "
+                     "or half-width draw, at the outage end; 2nd order: the largest over "
+                     "the outage)")
+        for x in doc["sensitivity"]:
+            lines.append(f"  {x['name']:<32}{x['north_m_per_draw']:>10.4g}"
+                         f"{x['east_m_per_draw']:>10.4g}{x['curvature_m']:>11.2g}")
+    return "\n".join(lines)
+
+
 __all__ = ["DIRECTIONS", "FullImportance", "LinearRisk", "at_row", "full_importance",
-           "linear_risk", "proposal", "worst_row"]
+           "linear_report", "linear_report_text", "linear_risk", "proposal", "worst_row"]
