@@ -147,3 +147,13 @@ def test_critical_radius_is_the_crossing():
     e = m[0] + rho[:, None] * (u @ J[0].T)
     np.testing.assert_allclose(np.linalg.norm(e, axis=1), r, rtol=1e-12)
     assert np.all(critical_radii(np.array([[600.0, 0.0]]), J, u, r) == 0.0)
+
+
+def test_nothing_normal_varies():
+    """Only a uniform term: P(|b v| > r) = 1 - r / b for v ~ U(-1, 1), sampled plainly."""
+    b, r = 800.0, 556.0
+    rng = np.random.default_rng(4)
+    n = 20000
+    est = directional_tail(np.zeros((1, 2)), np.zeros((1, 2, 0)), r, rng, n,
+                           np.array([[[b], [0.0]]]), rng.uniform(-1.0, 1.0, (n, 1)))
+    assert est.lower <= 1.0 - r / b <= est.upper

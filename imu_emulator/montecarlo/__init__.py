@@ -10,6 +10,12 @@ error (:mod:`.study`, :mod:`.statistics`). :mod:`.spec` inverts it: the largest 
 misalignment whose risk of exceeding the HAL stays below a given probability. :mod:`.sweep`
 runs a grid of scenarios. :mod:`.commands` are the CLI entry points.
 
+The linear risk engine answers down to certification risks (1e-7) in seconds: the error is
+linear in the population's terms, so a few full navigations give its map (:mod:`.linear`),
+whose tail is integrated exactly or sampled by directions (:mod:`.tail`, :mod:`.risk`);
+:mod:`.linear_spec` inverts it for the spec, and the full engine checks it by importance
+sampling around the failure region (:func:`.risk.full_importance`).
+
 Run i of a scenario with seed s is the same unit and the same noise wherever and in whatever
 batch it runs: its term values come from ``run_seed(stage_seed(s, "population"), i)``, its
 random processes from ``run_seed(stage_seed(s, "imu"), i)`` (``trial(seed)`` semantics).

@@ -208,6 +208,8 @@ def directional_tail(m: np.ndarray, J: np.ndarray, r: float, rng: np.random.Gene
     epoch costs a 2-D sampler. The interval assumes independent directions (conservative for
     the stratified 1-D and 2-D ones).
     """
+    if J.shape[2] == 0:  # nothing normal varies: the conditioned draws alone, plainly
+        J = np.zeros((*J.shape[:2], 1))
     V, q = principal_axes(J)
     J_dir, J_rest = J @ V[:, :q], J @ V[:, q:]
     rest = rng.standard_normal((count, J_rest.shape[2]))
