@@ -114,7 +114,7 @@ class LinearSpecResult:
 
     @property
     def full_units_per_s(self) -> float:
-        return self.confirm.units / self.confirm_s if self.confirm else math.nan
+        return self.confirm.navigated / self.confirm_s if self.confirm else math.nan
 
 
 def risk_curve(lmap: LinearMap, hal_m: float, rng: np.random.Generator, count: int
@@ -179,7 +179,8 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
         lines.append(
             f"  full engine    P at that sigma = {c.estimate.probability:.4g} "
             f"[{c.estimate.lower:.4g}, {c.estimate.upper:.4g}] (importance sampling, 95%, "
-            f"{c.units} units, {c.exceeding} exceed, {r.confirm_s:.1f} s): "
+            f"{c.units} units drawn, {c.navigated} navigated, {c.exceeding} exceed, "
+            f"{r.confirm_s:.1f} s): "
             f"{'covers' if covered else 'DOES NOT cover'} the risk {r.risk:g}")
         lines.append(f"                 largest full-vs-linear difference of a unit's max "
                      f"error {c.max_linearization:.2e} (support condition "

@@ -30,6 +30,7 @@ engine never exceeds where the map says rho < c rho* (a linearization error unde
 difference between the two engines over its units, which must stay below it).
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -54,6 +55,7 @@ from imu_emulator.montecarlo.tail import (
 DIRECTIONS = 20000  # directional samples of a sampled probability
 WORST_GRID = 400
 SUPPORT_FACTOR = 0.97  # c: the proposal covers rho > c rho*
+SKIP_FRACTION = 1e-3  # units weighing less than this share of the largest are not navigated
 IS_RUN_OFFSET = 1 << 41  # run indices (noise seeds) of the importance-sampled units
 UNIFORM_VARIANCE = 1.0 / 3.0
 
@@ -135,8 +137,11 @@ class FullImportance:
 
     Attributes
     ----------
-    estimate : mean(w 1[exceeds]) with its 95% normal interval (``method`` "importance").
-    units : units navigated; exceeding : how many exceeded.
+    estimate : mean(w 1[exceeds]) with its 95% normal interval (``method`` "importance"),
+        the upper end raised by the skipped units' weight (below).
+    units : units drawn; navigated : those with a weight of at least :data:`SKIP_FRACTION` of
+        the largest (the others count as not exceeding: at most their summed weight / units,
+        added to the interval's upper end); exceeding : how many exceeded.
     linear_estimate : the same weighted estimator on the map's errors of the same units.
     max_linearization : largest |full - map| / map of the units' max error.
     support_ok : max_linearization < 1 - SUPPORT_FACTOR (the estimator's condition).
@@ -144,6 +149,7 @@ class FullImportance:
 
     estimate: TailProbability
     units: int
+    navigated: int
     exceeding: int
     linear_estimate: float
     max_linearization: float
@@ -188,18 +194,24 @@ def full_importance(shared: Shared, population: Population, lmap: LinearMap, hal
     """P(max error in the outage > HAL) of the full engine by importance sampling
     (module docstring); ``lmap`` is the population's map over the same flight."""
     z, weight = proposal(lmap, hal_m, rng, count)
-    runs = IS_RUN_OFFSET + np.arange(count)
+    keep = np.flatnonzero(weight >= SKIP_FRACTION * weight.max())
+    runs = IS_RUN_OFFSET + keep
     size = runs_per_batch(shared, shared.scenario.montecarlo.batch_memory_mb)
-    tasks = [Task(runs[i:i + size], unit_values(population, z[i:i + size]))
-             for i in range(0, count, size)]
+    tasks = [Task(runs[i:i + size], unit_values(population, z[keep[i:i + size]]))
+             for i in range(0, keep.size, size)]
     result = run_tasks(shared, population, tasks, dask=dask, on_batch=on_batch)
-    full_max = result.fields[MAX]
-    linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
-    over = full_max > hal_m
-    gap = float(np.max(np.abs(full_max - linear_max) / linear_max))
-    return FullImportance(estimate=_weighted(weight * over), units=count,
+    over = np.zeros(count, dtype=bool)
+    over[keep] = result.fields[MAX] > hal_m
+    linear_max = np.linalg.norm(lmap.errors(z[keep]), axis=2).max(axis=1)
+    gap = float(np.max(np.abs(result.fields[MAX] - linear_max) / linear_max))
+    linear_over = np.zeros(count, dtype=bool)
+    linear_over[keep] = linear_max > hal_m
+    estimate = _weighted(weight * over)
+    skipped_mass = float(weight.sum() - weight[keep].sum()) / count
+    estimate = dataclasses.replace(estimate, upper=estimate.upper + skipped_mass)
+    return FullImportance(estimate=estimate, units=count, navigated=int(keep.size),
                           exceeding=int(over.sum()),
-                          linear_estimate=float(np.mean(weight * (linear_max > hal_m))),
+                          linear_estimate=float(np.mean(weight * linear_over)),
                           max_linearization=gap, support_ok=gap < 1.0 - SUPPORT_FACTOR)
 
 
