@@ -49,8 +49,9 @@ class TailProbability:
     ----------
     probability : the estimate.
     lower, upper : exact: value -+ the integration error bound; sampled: the 95% interval.
-    method : ``"exact"`` (2-D Gaussian integration) or ``"directional"`` (sampled).
-    samples : directions sampled (0 for exact).
+    method : ``"exact"`` (2-D Gaussian integration), ``"directional"`` (sampled) or
+        ``"importance"`` (the full engine's units, :mod:`.risk`).
+    samples : directions or units sampled (0 for exact).
     """
 
     probability: float
@@ -60,8 +61,9 @@ class TailProbability:
     samples: int = 0
 
     def text(self) -> str:
-        kind = ("integration error bound" if self.method == "exact"
-                else f"95%, {self.samples} directions")
+        kind = {"exact": "integration error bound",
+                "directional": f"95%, {self.samples} directions"}.get(
+                    self.method, f"95%, {self.samples} units")
         return f"{self.probability:.4g} [{self.lower:.4g}, {self.upper:.4g}] ({kind})"
 
 
