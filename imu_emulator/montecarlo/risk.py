@@ -25,9 +25,12 @@ then the truncation's mass,
     w(z) = p(z) / q(z) = P(chi^2_D > (c rho*(u))^2),
 
 and mean(w 1[full engine's max error > HAL]) is unbiased for the full engine's P if the full
-engine never exceeds where the map says rho < c rho* (a linearization error under 1 - c =
-:data:`1 - SUPPORT_FACTOR <SUPPORT_FACTOR>`; the check reports the largest relative
-difference between the two engines over its units, which must stay below it).
+engine never exceeds where the map says rho < c rho* (a linearization error under 1 - c,
+c = :data:`SUPPORT_FACTOR`; the check reports the largest relative difference between the two
+engines over its units, which must stay below it). Normal elements off the map's principal
+axes are drawn from their own distribution too (weight 1), and units of negligible weight are
+not navigated (:data:`SKIP_FRACTION`, their weight bounding what they could add). With random
+processes the proposal's radius ignores them, so the support condition is not guaranteed.
 """
 
 import dataclasses
