@@ -188,7 +188,7 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
         hours = r.plain_runs / r.full_units_per_s / 3600.0
         lines.append(f"  plain Monte Carlo of the full engine to bound {r.risk:g} (95%, no "
                      f"exceedance): {r.plain_runs:.3g} runs, {hours:.3g} h at the measured "
-                     f"{r.full_units_per_s:.0f} units/s")
+                     f"{r.full_units_per_s:.3g} units/s")
     lines.append(f"{'paper class (Farrell 1999)':<28}{'f':>8}{'urad':>9}   P(exceed) on the "
                  "linear engine if 1-sigma = f")
     for name, f, p in r.classes:
