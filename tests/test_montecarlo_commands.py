@@ -107,6 +107,7 @@ def test_spec_command_writes_the_answer(short_file, tmp_path, capsys):
 def test_spec_on_the_linear_engine_from_the_command_line(short_file, tmp_path):
     """A real ``imu-emulator spec`` process at a risk of 1e-6: the linear engine's answer and
     the full engine's confirmation, both printed, the JSON written."""
+    short_file.write_text(SHORT.split("[montecarlo.population")[0])
     done = subprocess.run(
         [str(Path(sys.executable).with_name("imu-emulator")), "spec", str(short_file),
          "--risk", "1e-6", "--directions", "2000", "--confirm-units", "60", "--out",
