@@ -43,7 +43,8 @@ def _caller_seconds(path: Path, flight: synthetic.Flight) -> tuple[float, float]
     log = LogWriter(path, scenario_toml="", seed=1, epoch_utc=synthetic.EPOCH_UTC,
                     versions=package_versions(), **RUN_OPTIONS)
     for call in (lambda: log.write_truth(flight.truth, truth_hz=flight.truth_hz),
-                 lambda: log.write_events(flight.events), lambda: log.write_imu(flight.imu),
+                 lambda: log.write_events(flight.events, outages=flight.gps.outages),
+                 lambda: log.write_imu(flight.imu),
                  lambda: log.write_gps(flight.gps),
                  lambda: log.write_nav(flight.nav, flight.truth, fix_lat_rad=synthetic.FIX_LAT_RAD,
                                        fix_lon_rad=synthetic.FIX_LON_RAD,

@@ -108,8 +108,13 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     finally:
         close_bar()
     t = clock.lap("jsbsim_s", t)
+    if flight.error is None:  # the outage plan, bound to the flight's events
+        result.gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+        t = clock.lap("nav_s", t)
     log.write_truth(flight.truth, truth_hz=s.record.truth_hz)
-    log.write_events(flight.events)  # ends with error:<reason> if the flight faulted
+    # one /events batch: the flight's (ending with error:<reason> if it faulted) and GPS's
+    log.write_events(flight.events,
+                     outages=None if result.gnss is None else result.gnss.outages)
     t = clock.lap("record_s", t)
     if flight.error is not None:
         result.error = flight.error
@@ -122,8 +127,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     log.write_imu(imu)
     t = clock.lap("record_s", t)
 
-    result.gnss = gnss = make_fixes(flight.truth, flight.events, s.gps,
-                                    stage_rng(s.seed, "gnss"))
+    gnss = result.gnss
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = ImuErrorSigmas.from_model(model)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))

@@ -142,7 +142,7 @@ def write_racetrack_log(path, *, cycles: int = 5, extra_events: tuple = ()) -> R
     with LogWriter(path, scenario_toml=to_toml(scenario), seed=scenario.seed,
                    epoch_utc=scenario.epoch_utc, versions={"test": "1"}, imu_ros=False) as out:
         out.write_truth(truth, truth_hz=1.0 / DT_S)
-        out.write_events(sorted(events, key=lambda e: e.time_s))
+        out.write_events(events, outages=gps.outages)
         out.write_gps(gps)
         out.write_nav(nav, truth, fix_lat_rad=fix_lat, fix_lon_rad=fix_lon,
                       inbound_course_rad=hold.inbound_course_deg * DEG_TO_RAD)

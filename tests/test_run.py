@@ -204,3 +204,17 @@ def test_report_command_writes_the_figures_and_table(short_run, tmp_path, capsys
     written = capsys.readouterr().out.split()
     assert [Path(p).name for p in written] == ["fig2.png", "fig3.png", "report.md"]
     assert all(Path(p).stat().st_size > 0 for p in written)
+
+
+def test_rerun_mcap_check_finds_no_problem_in_a_real_log(short_run):
+    """The check that ships with the rerun CLI: per channel, chunks in time order and the
+    timelines agreeing on row order (two /events chunks over one span were a PROBLEM)."""
+    rerun = Path(sys.executable).parent / "rerun"
+    done = subprocess.run([str(rerun), "mcap", "check", "--full", str(short_run / "short.mcap")],
+                          capture_output=True, text=True, timeout=120, check=False,
+                          env={**os.environ, "RERUN_ANALYTICS": "0"})
+    assert done.returncode == 0, done.stdout + done.stderr
+    table = done.stdout.split("───\n", 1)[1]  # status, id, chunks, topic, issues
+    statuses = {row.split()[3]: row.split()[0] for row in table.splitlines() if row.strip()}
+    assert "/events" in statuses and "/imu/ros" in statuses, done.stdout
+    assert set(statuses.values()) == {"ok"}, done.stdout

@@ -5,7 +5,7 @@ Writing (see :mod:`.writer` for the channels)::
     with LogWriter(path, scenario_toml=..., seed=..., epoch_utc=..., versions=package_versions(),
                    imu_ros=True, imu_ros_hz=None) as log:
         log.write_truth(truth, truth_hz=10.0)
-        log.write_events(events)
+        log.write_events(events, outages=fixes.outages)  # with gps_withheld/restored
         log.write_imu(imu)
         log.write_gps(fixes)
         log.write_nav(nav, truth, fix_lat_rad=..., fix_lon_rad=..., inbound_course_rad=...)

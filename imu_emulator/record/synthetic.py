@@ -140,7 +140,7 @@ def write_log(path: str | Path, f: Flight, *, seed: int = 0, **writer_options) -
     with LogWriter(path, scenario_toml=f'name = "synthetic"\nseed = {seed}\n', seed=seed,
                    epoch_utc=EPOCH_UTC, versions=package_versions(), **writer_options) as log:
         log.write_truth(f.truth, truth_hz=f.truth_hz)
-        log.write_events(f.events)
+        log.write_events(f.events, outages=f.gps.outages)
         log.write_imu(f.imu)
         log.write_gps(f.gps)
         log.write_nav(f.nav, f.truth, fix_lat_rad=FIX_LAT_RAD, fix_lon_rad=FIX_LON_RAD,

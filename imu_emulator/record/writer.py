@@ -195,9 +195,18 @@ class LogWriter:
         fix = self._fix_rows(t)
         self._location_fixes("/truth/fix", _rows_of(columns, fix), None, t[fix])
 
-    def write_events(self, events: Iterable[FlightEvent]) -> None:
-        """``/events``: flight events (``error:*`` messages at ERROR level, others INFO)."""
-        self._events([(e.time_s, e.message, "flight") for e in events])
+    def write_events(self, events: Iterable[FlightEvent], *,
+                     outages: np.ndarray | None = None) -> None:
+        """``/events``: flight events (``error:*`` messages at ERROR level, others INFO) and
+        ``gps_withheld`` / ``gps_restored`` at the bounds of each (w, 2) outage window that
+        falls within the flight written so far, in one time-ordered batch: a second batch over
+        the same span would make overlapping chunks, which MCAP readers report as unordered."""
+        batch = [(e.time_s, e.message, "flight") for e in events]
+        windows = np.empty((0, 2)) if outages is None else np.asarray(outages, np.float64)
+        batch += [(float(s), text, "gnss") for column, text in
+                  ((0, "gps_withheld"), (1, "gps_restored")) for s in windows[:, column]
+                  if 0.0 <= s <= self._last_time_s]
+        self._events(batch)
 
     def write_imu(self, imu: ImuSamples) -> None:
         """``/imu`` (and ``/imu/ros``): every sample of one IMU realization, in messages of
@@ -225,18 +234,13 @@ class LogWriter:
             self._fixed("/imu/ros", payloads.ros_imu_layout(ROS_FRAME_ID), ros, t)
 
     def write_gps(self, gps: GnssFixes) -> None:
-        """``/gps/fix`` for the fixes that reach the filter, and ``gps_withheld`` /
-        ``gps_restored`` events at the bounds of each outage window that falls within the
-        flight written so far (or the fixes)."""
+        """``/gps/fix`` for the fixes that reach the filter (the outage events go with the
+        flight's, :meth:`write_events`)."""
         t = np.asarray(gps.time_s, np.float64)
         columns = {"latitude_deg": gps.lat_rad * RAD_TO_DEG,
                    "longitude_deg": gps.lon_rad * RAD_TO_DEG, "altitude_m": gps.alt_m}
         sigma = np.broadcast_to(np.asarray(gps.sigma_r_n, np.float64), (len(t), 3))
         self._location_fixes("/gps/fix", columns, sigma, t)
-        horizon = max(self._last_time_s, float(t.max()) if len(t) else 0.0)
-        bounds = [(float(s), "gps_withheld") for s, _ in gps.outages]
-        bounds += [(float(e), "gps_restored") for _, e in gps.outages]
-        self._events([(s, text, "gnss") for s, text in bounds if 0.0 <= s <= horizon])
 
     def write_nav(self, nav: NavSolution, truth: Truth, *, fix_lat_rad: float,
                   fix_lon_rad: float, inbound_course_rad: float) -> ErrorTrack:
