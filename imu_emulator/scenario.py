@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import tomli_w
+
 from imu_emulator.errors import ScenarioError
 from imu_emulator.imu.presets import PRESETS
 
@@ -482,34 +484,18 @@ def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
 
 
 def to_toml(s: Scenario) -> str:
-    """The resolved scenario as TOML text (for the log's metadata and reports)."""
-    lines: list[str] = []
-    _emit(dataclasses.asdict(s), "", lines)
-    return "\n".join(lines) + "\n"
+    """The resolved scenario as TOML text (for the log's metadata and reports), written by
+    tomli-w: ``tomllib`` reads back every value, control characters in strings included."""
+    return tomli_w.dumps(dataclasses.asdict(s))
 
 
 def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    """A key's default as the TOML text shown in the key table (inline, one line)."""
     if isinstance(value, dict):
         return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
-    return str(value)
-
-
-def _emit(table: dict, prefix: str, lines: list[str]) -> None:
-    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
-    if prefix:
-        lines.append(f"\n[{prefix}]")
-    lines.extend(f"{k} = {_toml_value(v)}" for k, v in scalars.items())
-    for k, v in table.items():
-        if isinstance(v, dict):
-            _emit(v, f"{prefix}.{k}" if prefix else k, lines)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return tomli_w.dumps({"v": value})[len("v = "):].rstrip("\n")
 
 
 def keys_markdown() -> str:

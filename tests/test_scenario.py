@@ -1,9 +1,13 @@
 """Scenario validation: each class of mistake stops before any stage with one line naming the
 file, the key, the value and what is allowed."""
 
+import dataclasses
+import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from imu_emulator import scenario
 from imu_emulator.errors import ScenarioError
@@ -89,3 +93,46 @@ def test_a_bare_integer_names_a_string_key(tmp_path):
     assert s.aircraft.model == "737"
     with pytest.raises(ScenarioError, match="aircraft.model = '7370': must be one of"):
         scenario.load(default, ["aircraft.model=7370"])
+
+
+# ----------------------------------------------------------------------------- metadata round trip
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIO_FILES = sorted(p for p in SCENARIOS.glob("*.toml")
+                        if not p.name.startswith("sweep_"))  # sweep_* hold a sweep, not a scenario
+
+
+def _leaf_keys(table: dict, prefix: str = "") -> set[str]:
+    keys = set()
+    for k, v in table.items():
+        keys |= _leaf_keys(v, f"{prefix}{k}.") if isinstance(v, dict) else {prefix + k}
+    return keys
+
+
+def _round_trip(s: scenario.Scenario) -> scenario.Scenario:
+    return scenario.from_dict(tomllib.loads(scenario.to_toml(s)), "<metadata>")
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_metadata_toml_holds_every_key_and_reads_back_equal(path):
+    s = scenario.load(path)
+    parsed = tomllib.loads(scenario.to_toml(s))
+    declared = {row.split("`")[1] for row in scenario.keys_markdown().splitlines()[2:]}
+    # montecarlo.population is a table of terms: its own keys, when set, sit below it
+    assert _leaf_keys(parsed) | {"montecarlo.population"} >= declared
+    assert _round_trip(s) == s
+
+
+@settings(max_examples=60, deadline=None)
+@given(text=st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=40))
+def test_metadata_toml_reads_back_any_string(text):
+    """Names and strings with control characters (tab, newline, DEL, NUL), quotes and
+    backslashes: tomllib reads back exactly what was written."""
+    s = dataclasses.replace(scenario.from_dict({}), name=text, epoch_utc=text)
+    assert tomllib.loads(scenario.to_toml(s))["name"] == text
+    assert _round_trip(s) == s
+
+
+def test_metadata_toml_escapes_the_reported_name():
+    s = dataclasses.replace(scenario.from_dict({}), name="a\tb\nc")
+    assert tomllib.loads(scenario.to_toml(s))["name"] == "a\tb\nc"
