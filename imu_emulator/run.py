@@ -124,7 +124,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.imu = imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model,
                                stage_seed(s.seed, "imu"))
     t = clock.lap("imu_s", t)
-    log.write_imu(imu)
+    log.write_imu(imu, model)
     t = clock.lap("record_s", t)
 
     gnss = result.gnss

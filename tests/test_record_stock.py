@@ -43,6 +43,9 @@ def flatten(prefix, value, out):
     elif hasattr(value, "__slots__"):  # ROS 2 dynamic message
         for name in value.__slots__:
             flatten(prefix + name + ".", getattr(value, name), out)
+    elif isinstance(value, list) and value and hasattr(value[0], "__slots__"):
+        for k, item in enumerate(value):  # a sequence of ROS 2 messages (TFMessage)
+            flatten(f"{prefix}{k}.", item, out)
     elif isinstance(value, (list, tuple)) or type(value).__name__.startswith("Repeated"):
         out[prefix[:-1]].append(list(value))
     else:
@@ -66,7 +69,7 @@ for topic, fields in columns.items():
     for name, values in fields.items():
         if isinstance(values[0], list) and len({len(v) for v in values}) > 1:
             arrays[topic + ":" + name] = np.concatenate([np.array(v) for v in values])
-        elif isinstance(values[0], (int, float, bool, list)):
+        elif isinstance(values[0], (int, float, bool, list, str)):
             arrays[topic + ":" + name] = np.array(values)
     arrays[topic + ":log_time"] = np.array(log_times[topic], np.uint64)
 texts = {t: columns[t]["message"] for t in columns if "message" in columns[t]}
@@ -111,7 +114,7 @@ def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
     flight, _, _, summary = stock
     fixes = int(DURATION_S * FIX_HZ)
     expected = {"/truth/state": 1500, "/truth/fix": fixes, "/imu": -(-15000 // IMU_BLOCK),
-                "/imu/ros": len(flight.imu), "/gps/fix": len(flight.gps.time_s),
+                "/imu/ros": len(flight.imu), "/tf_static": 1, "/gps/fix": len(flight.gps.time_s),
                 "/nav/state": len(flight.nav), "/nav/fix": fixes,
                 "/nav/error": len(flight.nav), "/nav/filter": len(flight.nav),
                 "/nav/innovation": len(flight.nav.innovation_time_s),
@@ -137,17 +140,33 @@ def test_imu_channels_hold_every_sample_bit_for_bit(stock):
     for k, axis in enumerate("xyz"):
         np.testing.assert_array_equal(arrays[f"/imu:delta_theta_{axis}_rad"], imu.dtheta_b[:, k])
         np.testing.assert_array_equal(arrays[f"/imu:delta_v_{axis}_mps"], imu.dv_b[:, k])
+        flu = (1.0, -1.0, -1.0)[k]  # REP 103: FRD x, y, z are FLU x, -y, -z
         np.testing.assert_array_equal(arrays[f"/imu/ros:angular_velocity.{axis}"],
-                                      imu.dtheta_b[:, k] / imu.dt_s)
+                                      flu * imu.dtheta_b[:, k] / imu.dt_s)
         np.testing.assert_array_equal(arrays[f"/imu/ros:linear_acceleration.{axis}"],
-                                      imu.dv_b[:, k] / imu.dt_s)
+                                      flu * imu.dv_b[:, k] / imu.dt_s)
     log_time = log_time_ns(time_s=imu.time_s, epoch_ns=epoch_ns(synthetic.EPOCH_UTC))
     block_ends = np.minimum(np.arange(IMU_BLOCK, len(imu) + IMU_BLOCK, IMU_BLOCK), len(imu)) - 1
     np.testing.assert_array_equal(arrays["/imu:log_time"], log_time[block_ends])
     stamp = (arrays["/imu/ros:header.stamp.sec"].astype(np.uint64) * np.uint64(10**9)
              + arrays["/imu/ros:header.stamp.nanosec"].astype(np.uint64))
-    np.testing.assert_array_equal(stamp, log_time)
+    centre = log_time_ns(time_s=imu.time_s - 0.5 * imu.dt_s,
+                         epoch_ns=epoch_ns(synthetic.EPOCH_UTC))  # each interval's middle
+    np.testing.assert_array_equal(stamp, centre)
+    np.testing.assert_array_equal(arrays["/imu/ros:log_time"], log_time)
+    assert set(arrays["/imu/ros:header.frame_id"]) == {"imu_link"}
     assert (arrays["/imu/ros:orientation_covariance"][:, 0] == -1.0).all()
+
+
+def test_tf_static_places_the_flu_imu_link_in_the_frd_body(stock):
+    """REP 145: imu_link (FLU) in the emulator's body frame base_link_frd, pi about x."""
+    _, _, arrays, _ = stock
+    assert arrays["/tf_static:transforms.0.header.frame_id"].tolist() == ["base_link_frd"]
+    assert arrays["/tf_static:transforms.0.child_frame_id"].tolist() == ["imu_link"]
+    q = [arrays[f"/tf_static:transforms.0.transform.rotation.{c}"][0] for c in "xyzw"]
+    flu_in_frd = Rotation.from_quat(q).as_matrix()  # scipy: scalar-last, as ROS
+    np.testing.assert_allclose(flu_in_frd @ [0.0, 0.0, 9.8], [0.0, 0.0, -9.8], atol=1e-12)
+    np.testing.assert_allclose(flu_in_frd @ [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], atol=1e-12)
 
 
 def test_truth_state_and_fix_match_the_decimated_truth(stock):
@@ -250,7 +269,8 @@ def test_imu_ros_at_a_lower_rate_holds_block_mean_rates(tmp_path):
     got = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
                     for m in decoded])
     assert got.shape == mean_rate.shape
-    np.testing.assert_allclose(got, mean_rate, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(got, mean_rate * [1.0, -1.0, -1.0], rtol=1e-12, atol=0)  # FLU
     stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in decoded])
     epoch_s = epoch_ns(synthetic.EPOCH_UTC) / 1e9
-    np.testing.assert_allclose(stamps - epoch_s, imu.time_s[9::10], atol=1e-6)
+    centre = 0.5 * (imu.time_s[::10] - imu.dt_s[::10] + imu.time_s[9::10])
+    np.testing.assert_allclose(stamps - epoch_s, centre, atol=1e-6)

@@ -10,7 +10,7 @@ from google.protobuf.timestamp_pb2 import Timestamp
 from mcap.reader import make_reader
 from mcap_ros2.writer import Writer as Ros2Writer
 
-from imu_emulator.record import payloads, schemas, wire
+from imu_emulator.record import payloads, ros, schemas, wire
 from imu_emulator.record.timebase import NS_PER_S
 from imu_emulator.record.tracks import FilterTrack, StateTrack, double_fields
 
@@ -109,27 +109,50 @@ def test_ros_imu_cdr_is_byte_identical_to_mcap_ros2_writer():
     rates = np.array([[0.01, -0.02, 0.3], [1e-7, 2.5, -9.0]])
     accels = np.array([[0.1, 0.2, -9.81], [3.0, -4.0, 5.0]])
     log_time = np.array([EPOCH_NS + 10_000_000, EPOCH_NS + 20_000_000], np.uint64)
-    rows = payloads.ros_imu_layout("imu_frd").pack(2, {
+    w_covariance, f_covariance = np.diag([1e-8, 2e-8, 3e-8]).ravel(), np.full(9, 0.25)
+    rows = payloads.ros_imu_layout("imu_link").pack(2, {
         **payloads.stamp_columns(log_time), "angular_velocity": rates,
-        "linear_acceleration": accels})
+        "linear_acceleration": accels, "angular_velocity_covariance": w_covariance,
+        "linear_acceleration_covariance": f_covariance})
     buffer = io.BytesIO()
     reference = Ros2Writer(buffer)
-    schema = reference.register_msgdef(schemas.ROS2_IMU_NAME, schemas.ROS2_IMU_MSG)
+    schema = reference.register_msgdef(ros.IMU_MESSAGE_NAME, ros.IMU_MESSAGE_MSG)
     for k in range(2):
         sec, nanosec = divmod(int(log_time[k]), NS_PER_S)
         reference.write_message("/imu/ros", schema, {
-            "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": "imu_frd"},
+            "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": "imu_link"},
             "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
             "orientation_covariance": [-1.0] + [0.0] * 8,
             "angular_velocity": dict(zip("xyz", rates[k], strict=True)),
-            "angular_velocity_covariance": [0.0] * 9,
+            "angular_velocity_covariance": w_covariance.tolist(),
             "linear_acceleration": dict(zip("xyz", accels[k], strict=True)),
-            "linear_acceleration_covariance": [0.0] * 9,
+            "linear_acceleration_covariance": f_covariance.tolist(),
         }, log_time=int(log_time[k]))
     reference.finish()
     buffer.seek(0)
     expected = [m.data for _, _, m in make_reader(buffer).iter_messages()]
     assert [rows[k].tobytes() for k in range(2)] == expected
+
+
+def test_tf_message_cdr_is_byte_identical_to_mcap_ros2_writer():
+    """Frame names of lengths that leave every alignment gap (CDR pads to 4 and to 8)."""
+    transforms = [(EPOCH_NS + 5, "base_link_frd", "imu_link", (0.0, 0.0, 0.0), (1.0, 0, 0, 0)),
+                  (EPOCH_NS + 7, "map", "base_link", (1.5, -2.0, 30.0), (0.0, 0.6, 0.0, 0.8)),
+                  (EPOCH_NS, "ab", "abcdefg", (3.0, 2.0, 1.0), (0.5, 0.5, 0.5, 0.5))]
+    buffer = io.BytesIO()
+    reference = Ros2Writer(buffer)
+    schema = reference.register_msgdef(ros.TF_MESSAGE_NAME, ros.TF_MESSAGE_MSG)
+    reference.write_message("/tf", schema, {"transforms": [{
+        "header": {"stamp": dict(zip(("sec", "nanosec"), divmod(stamp, NS_PER_S), strict=True)),
+                   "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {"translation": dict(zip("xyz", xyz, strict=True)),
+                      "rotation": dict(zip("xyzw", q, strict=True))}}
+        for stamp, parent, child, xyz, q in transforms]}, log_time=EPOCH_NS)
+    reference.finish()
+    buffer.seek(0)
+    expected = [m.data for _, _, m in make_reader(buffer).iter_messages()]
+    assert [ros.tf_message(transforms)] == expected
 
 
 def test_layout_rejects_rows_of_another_layout():

@@ -218,3 +218,54 @@ def test_rerun_mcap_check_finds_no_problem_in_a_real_log(short_run):
     statuses = {row.split()[3]: row.split()[0] for row in table.splitlines() if row.strip()}
     assert "/events" in statuses and "/imu/ros" in statuses, done.stdout
     assert set(statuses.values()) == {"ok"}, done.stdout
+
+
+def _ros_imu(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """(stamps s from the log start, FLU rates, FLU specific forces, frame ids) of /imu/ros
+    read with the stock ROS 2 decoder."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        start = reader.get_summary().statistics.message_start_time
+        msgs = [m for *_, m in reader.iter_decoded_messages(topics=["/imu/ros"])]
+    t = np.array([(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - start) * 1e-9
+                  for m in msgs])
+    w = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
+                  for m in msgs])
+    f = np.array([[m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z]
+                  for m in msgs])
+    return t, w, f, sorted({m.header.frame_id for m in msgs})
+
+
+def _segment_middle(log, kind: str) -> tuple[float, float]:
+    """The middle half of the first hold segment of ``kind`` (turn or straight), s."""
+    times = [e.time_s for e in log.events if e.message.startswith("segment:")]
+    kinds = [e.message.rsplit(":", 1)[1] for e in log.events if e.message.startswith("segment:")]
+    k = kinds.index(kind)
+    start, end = times[k], times[k + 1]
+    return start + 0.25 * (end - start), end - 0.25 * (end - start)
+
+
+def test_imu_ros_is_flu_level_flight_reads_plus_g_and_a_right_turn_a_negative_z_rate(short_run):
+    """REP 145 on a real flight: straight and level the accelerometer z reads +g (normal
+    gravity at 40 deg N, 5000 ft: 9.797 m/s^2); in the right turn the z rate is minus the
+    truth's heading rate times cos(roll) (the FRD z rate psi' cos(theta) cos(phi) - theta'
+    sin(phi), theta' ~ 0)."""
+    path = short_run / "short.mcap"
+    log = load(path)
+    t, w, f, frames = _ros_imu(path)
+    assert frames == ["imu_link"]
+    a, b = _segment_middle(log, "straight")
+    level = (t > a) & (t < b)
+    assert abs(f[level, 2].mean() - 9.797) < 0.03, f[level].mean(axis=0)
+    a, b = _segment_middle(log, "turn")
+    turn = (t > a) & (t < b)
+    truth = log.truth_state
+    rows = (truth.time_s > a) & (truth.time_s < b)
+    heading_rate = np.radians(np.diff(np.unwrap(truth.heading_deg[rows], period=360.0))
+                              / np.diff(truth.time_s[rows])).mean()
+    expected = -heading_rate * np.cos(np.radians(truth.roll_deg[rows])).mean()
+    assert heading_rate > 0.9 * np.radians(3.0)  # a right, standard-rate turn
+    np.testing.assert_allclose(w[turn, 2].mean(), expected, rtol=0.02)

@@ -18,6 +18,7 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from . import wire
+from .ros import CDR_LE_HEADER
 from .schemas import FILTER_FIELD_NUMBERS, TRACK_MESSAGES, message_class
 from .timebase import NS_PER_S
 from .tracks import FilterTrack, ImuTrack, double_fields
@@ -25,7 +26,6 @@ from .tracks import FilterTrack, ImuTrack, double_fields
 _LOCATION_FIX_COVARIANCE_DIAGONAL_KNOWN = 2
 _TIMESTAMP_FIELD = 6  # foxglove.LocationFix.timestamp
 _COLOR_FIELD = 8  # foxglove.LocationFix.color
-_CDR_LE_HEADER = b"\x00\x01\x00\x00"  # CDR encapsulation, little endian (OMG DDS-XTypes 7.6.3)
 _INT32_MAX = 2**31 - 1
 
 
@@ -130,7 +130,7 @@ def decode_imu(payloads: np.ndarray | Sequence[bytes]) -> dict[str, np.ndarray]:
 @cache
 def ros_imu_layout(frame_id: str) -> wire.FixedLayout:
     """CDR layout of ``sensor_msgs/msg/Imu`` with no orientation estimate (REP 145:
-    ``orientation_covariance[0] = -1``) and unknown (zero) rate and acceleration covariances.
+    ``orientation_covariance[0] = -1``), the rates and specific forces with their covariances.
 
     CDR aligns each primitive to its size, counted from the end of the encapsulation header.
     """
@@ -138,16 +138,15 @@ def ros_imu_layout(frame_id: str) -> wire.FixedLayout:
     position = 4 + 4 + 4 + len(name)  # stamp.sec, stamp.nanosec, string length, string
     padding = b"\x00" * (-position % 8)
     no_orientation = np.array([0.0, 0.0, 0.0, 1.0, -1.0] + [0.0] * 8, "<f8").tobytes()
-    zeros9 = bytes(8 * 9)
     return wire.FixedLayout([
-        wire.const("_encapsulation", _CDR_LE_HEADER),
+        wire.const("_encapsulation", CDR_LE_HEADER),
         wire.Segment("stamp_sec", "<i4"), wire.Segment("stamp_nanosec", "<u4"),
         wire.const("_frame_id", len(name).to_bytes(4, "little") + name + padding),
         wire.const("_orientation", no_orientation),
         wire.Segment("angular_velocity", "<f8", (3,)),
-        wire.const("_angular_velocity_covariance", zeros9),
+        wire.Segment("angular_velocity_covariance", "<f8", (9,)),
         wire.Segment("linear_acceleration", "<f8", (3,)),
-        wire.const("_linear_acceleration_covariance", zeros9),
+        wire.Segment("linear_acceleration_covariance", "<f8", (9,)),
     ])
 
 

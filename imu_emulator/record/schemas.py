@@ -19,6 +19,7 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_protobuf.schema import build_file_descriptor_set
 
+from .ros import IMU_MESSAGE_MSG, IMU_MESSAGE_NAME, TF_MESSAGE_MSG, TF_MESSAGE_NAME
 from .tracks import (
     FILTER_ARRAY_FIELDS,
     ErrorTrack,
@@ -45,38 +46,6 @@ FILTER_FIELD_NUMBERS = {name: len(double_fields(FilterTrack)) + 1 + k
 """Field numbers of NavFilter's fields after its doubles (gps_used, extra_*)."""
 
 _Field = descriptor_pb2.FieldDescriptorProto
-
-ROS2_IMU_NAME = "sensor_msgs/msg/Imu"
-ROS2_IMU_MSG = """\
-std_msgs/Header header
-geometry_msgs/Quaternion orientation
-float64[9] orientation_covariance
-geometry_msgs/Vector3 angular_velocity
-float64[9] angular_velocity_covariance
-geometry_msgs/Vector3 linear_acceleration
-float64[9] linear_acceleration_covariance
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x
-float64 y
-float64 z
-float64 w
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-"""
-"""ROS 2 ``sensor_msgs/msg/Imu`` in the concatenated ``ros2msg`` form MCAP schemas use."""
-
 
 @dataclass(frozen=True)
 class SchemaSpec:
@@ -159,5 +128,11 @@ def log_schema() -> SchemaSpec:
 
 def ros2_imu_schema() -> SchemaSpec:
     """ROS 2 ``sensor_msgs/msg/Imu``."""
-    return SchemaSpec(ROS2_IMU_NAME, SchemaEncoding.ROS2, ROS2_IMU_MSG.encode(),
+    return SchemaSpec(IMU_MESSAGE_NAME, SchemaEncoding.ROS2, IMU_MESSAGE_MSG.encode(),
+                      MessageEncoding.CDR)
+
+
+def ros2_tf_schema() -> SchemaSpec:
+    """ROS 2 ``tf2_msgs/msg/TFMessage``."""
+    return SchemaSpec(TF_MESSAGE_NAME, SchemaEncoding.ROS2, TF_MESSAGE_MSG.encode(),
                       MessageEncoding.CDR)

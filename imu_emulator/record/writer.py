@@ -7,8 +7,10 @@ Channels (the log contract of issues 2 and 5)::
     /events         foxglove.Log             flight events, gps_withheld/restored, error:<reason>
     /imu            imu_emulator.ImuSamples  every IMU increment, in blocks of
                                              record.imu_samples_per_message
-    /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, frame
-                                             imu_frd), every sample or block means (imu_ros_hz)
+    /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, FLU
+                                             frame imu_link, REP 145; :mod:`.ros`), every
+                                             sample or block means (imu_ros_hz)
+    /tf_static      tf2_msgs/msg/TFMessage   imu_link in the body frame base_link_frd
     /gps/fix        foxglove.LocationFix     fixes that reach the filter
     /nav/state      imu_emulator.NavState    navigation output
     /nav/fix        foxglove.LocationFix     nav at record.fix_hz, with the filter's covariance
@@ -35,18 +37,18 @@ import numpy as np
 from ..errors import LogError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
+from ..imu.model import ImuModel
 from ..imu.samples import ImuSamples
 from ..nav.solution import NavSolution
 from ..rotations import quat_to_euler_stack
 from ..units import RAD_TO_DEG
-from . import payloads, schemas, wire
+from . import payloads, ros, schemas, wire
 from .container import COMPRESSIONS, ContainerWriter
 from .nav_error import nav_error
 from .timebase import epoch_ns, log_time_ns
 from .tracks import ErrorTrack
 
 LOG_LEVEL_INFO, LOG_LEVEL_ERROR = 2, 4  # foxglove.Log.Level
-ROS_FRAME_ID = "imu_frd"  # REP 103 suffix convention for a forward-right-down body frame
 _RGBA = {"/truth/fix": (0.1, 0.7, 0.2, 1.0), "/gps/fix": (1.0, 0.55, 0.0, 1.0),
          "/nav/fix": (0.15, 0.35, 0.95, 1.0)}
 _MESSAGE_RECORD = struct.Struct("<BQHIQQ")
@@ -64,7 +66,8 @@ def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     plan = [("/truth/state", state), ("/truth/fix", fix), ("/events", schemas.log_schema()),
             ("/imu", schemas.project_schema("ImuSamples"))]
     if imu_ros:
-        plan.append(("/imu/ros", schemas.ros2_imu_schema()))
+        plan += [("/imu/ros", schemas.ros2_imu_schema()),
+                 ("/tf_static", schemas.ros2_tf_schema())]
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
              ("/nav/error", schemas.project_schema("NavError")),
              ("/nav/filter", schemas.project_schema("NavFilter")),
@@ -92,18 +95,6 @@ def decimation_rows(time_s: np.ndarray, dt_s: float, rate_hz: float) -> np.ndarr
     phase = time_s * rate_hz - np.rint(time_s * rate_hz)
     half_step = 0.5 * min(dt_s * rate_hz, 1.0)
     return np.flatnonzero((phase > -half_step) & (phase <= half_step))
-
-
-def block_means(imu: ImuSamples, rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean rate and specific force over consecutive blocks of ``round(imu_rate / rate_hz)``
-    samples (the last block may be shorter): ``sum(dtheta) / sum(dt)``, ``sum(dv) / sum(dt)``,
-    stamped at each block's end. Returns (m,) times, (m, 3) w_ib_b, (m, 3) f_b."""
-    per_block = max(1, round(1.0 / (float(np.median(imu.dt_s)) * rate_hz)))
-    starts = np.arange(0, len(imu), per_block)
-    dt = np.add.reduceat(imu.dt_s, starts)[:, None]
-    ends = np.r_[starts[1:], len(imu)] - 1
-    return (imu.time_s[ends], np.add.reduceat(imu.dtheta_b, starts, axis=0) / dt,
-            np.add.reduceat(imu.dv_b, starts, axis=0) / dt)
 
 
 class LogWriter:
@@ -208,10 +199,11 @@ class LogWriter:
                   if 0.0 <= s <= self._last_time_s]
         self._events(batch)
 
-    def write_imu(self, imu: ImuSamples) -> None:
-        """``/imu`` (and ``/imu/ros``): every sample of one IMU realization, in messages of
-        ``imu_samples_per_message`` consecutive samples, each logged at its last sample's time
-        (when a recorder has the block)."""
+    def write_imu(self, imu: ImuSamples, model: ImuModel | None = None) -> None:
+        """``/imu`` (and ``/imu/ros``, ``/tf_static``): every sample of one IMU realization, in
+        messages of ``imu_samples_per_message`` consecutive samples, each logged at its last
+        sample's time (when a recorder has the block); ``/imu/ros`` covariances from the
+        ``model``'s noise (zero, unknown, without it)."""
         if imu.runs != 1 or imu.dtheta_b.ndim != 2:
             raise LogError(f"a log holds one IMU realization; got a batch of {imu.runs} runs")
         columns = {"time_s": imu.time_s, "dt_s": imu.dt_s}
@@ -226,12 +218,16 @@ class LogWriter:
                 self._fixed("/imu", payloads.imu_layout(size), blocks,
                             imu.time_s[start + size - 1:stop:size])
         if "/imu/ros" in self._channels and len(imu):
-            t, w_ib_b, f_b = imu.time_s, imu.w_ib_b, imu.f_b
-            if self._imu_ros_hz is not None:
-                t, w_ib_b, f_b = block_means(imu, self._imu_ros_hz)
-            stamps = payloads.stamp_columns(log_time_ns(time_s=t, epoch_ns=self._epoch_ns))
-            ros = {**stamps, "angular_velocity": w_ib_b, "linear_acceleration": f_b}
-            self._fixed("/imu/ros", payloads.ros_imu_layout(ROS_FRAME_ID), ros, t)
+            noise = (None, None) if model is None else (model.gyro, model.accel)
+            rows = ros.imu_rows(imu, self._imu_ros_hz, *noise)
+            stamps = payloads.stamp_columns(log_time_ns(time_s=rows.stamp_s,
+                                                        epoch_ns=self._epoch_ns))
+            self._fixed("/imu/ros", payloads.ros_imu_layout(ros.IMU_FRAME_ID), {
+                **stamps, "angular_velocity": rows.w_ib_i, "linear_acceleration": rows.f_i,
+                "angular_velocity_covariance": rows.w_covariance,
+                "linear_acceleration_covariance": rows.f_covariance}, rows.end_s)
+            self._fixed("/tf_static", wire.FixedLayout([
+                wire.const("_tf", ros.static_transforms(self._epoch_ns))]), {}, np.zeros(1))
 
     def write_gps(self, gps: GnssFixes) -> None:
         """``/gps/fix`` for the fixes that reach the filter (the outage events go with the

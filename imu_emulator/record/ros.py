@@ -1,0 +1,148 @@
+"""ROS 2 conventions for the IMU and frames the log and its export carry.
+
+REP 103 (ros.org/reps/rep-0103.html) takes body frames as FLU (x forward, y left, z up) and
+REP 145 (ros.org/reps/rep-0145.html) has an IMU driver publish in its own FLU ``imu_link``:
+at rest, level, the accelerometer reads +g on z. The emulator works in body FRD, so a vector
+goes to FLU by negating y and z, a rotation of pi about x; ``/tf_static`` states that rotation
+as the transform from ``base_link_frd`` (the emulator's body FRD) to ``imu_link``.
+
+Each ``sensor_msgs/msg/Imu`` is the mean rate and specific force over one or more IMU
+intervals, stamped at the centre of the time they cover. Its covariances are those of that
+mean from the IMU's white noise: for a root-PSD N over a window T, N^2 / T (IEEE Std 952,
+angle/velocity random walk), plus q^2 / (6 T^2) for an increment quantized with an LSB q whose
+residual carries to the next interval (the window's error is the difference of two residuals,
+each uniform over one LSB, q^2 / 12 each).
+
+CDR (OMG DDS-XTypes 7.6.3, ``CDR_LE``): each primitive aligned to its size, counted from the
+end of the 4-byte encapsulation header; strings as a uint32 length with the NUL, then bytes.
+"""
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..imu.model import SensorModel
+from ..imu.samples import ImuSamples
+
+IMU_FRAME_ID = "imu_link"
+BODY_FRD_FRAME_ID = "base_link_frd"
+BODY_FLU_FRAME_ID = "base_link"
+FRD_TO_FLU = np.array([1.0, -1.0, -1.0])
+"""Multiplies an FRD vector (or an FLU one) into the other frame: rotation of pi about x."""
+Q_XYZW_FRD_FLU = (1.0, 0.0, 0.0, 0.0)
+"""The rotation between FRD and FLU (pi about x, its own inverse) as ROS x, y, z, w."""
+
+_MSG_SEPARATOR = "=" * 80
+_DEFINITIONS = {
+    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id",
+    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec",
+    "geometry_msgs/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
+    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Transform": ("geometry_msgs/Vector3 translation\n"
+                                "geometry_msgs/Quaternion rotation"),
+    "geometry_msgs/TransformStamped": ("std_msgs/Header header\nstring child_frame_id\n"
+                                       "geometry_msgs/Transform transform"),
+}
+
+
+def msgdef(fields: str, dependencies: tuple[str, ...]) -> str:
+    """A message definition in the concatenated ``ros2msg`` form MCAP schemas use (the
+    message's fields, then each dependency after a separator line and ``MSG: <name>``)."""
+    parts = [fields] + [f"{_MSG_SEPARATOR}\nMSG: {name}\n{_DEFINITIONS[name]}"
+                        for name in dependencies]
+    return "\n".join(parts) + "\n"
+
+
+IMU_MESSAGE_NAME = "sensor_msgs/msg/Imu"
+IMU_MESSAGE_MSG = msgdef(
+    "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
+    "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"
+    "float64[9] angular_velocity_covariance\ngeometry_msgs/Vector3 linear_acceleration\n"
+    "float64[9] linear_acceleration_covariance",
+    ("std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Quaternion",
+     "geometry_msgs/Vector3"))
+TF_MESSAGE_NAME = "tf2_msgs/msg/TFMessage"
+TF_MESSAGE_MSG = msgdef(
+    "geometry_msgs/TransformStamped[] transforms",
+    ("geometry_msgs/TransformStamped", "std_msgs/Header", "builtin_interfaces/Time",
+     "geometry_msgs/Transform", "geometry_msgs/Vector3", "geometry_msgs/Quaternion"))
+CDR_LE_HEADER = b"\x00\x01\x00\x00"
+
+
+@dataclass(frozen=True)
+class RosImu:
+    """``/imu/ros`` rows in ``imu_link`` (FLU).
+
+    Attributes
+    ----------
+    stamp_s : (m,) centre of the time each row averages, s from scenario start.
+    end_s : (m,) end of that time (when a recorder has the row), s.
+    w_ib_i : (m, 3) mean angular rate, FLU, rad/s.
+    f_i : (m, 3) mean specific force, FLU, m/s^2.
+    w_covariance, f_covariance : (m, 9) row-major covariances of the means, (rad/s)^2 and
+        (m/s^2)^2; zero ("unknown" in sensor_msgs/Imu) when the noise is not given.
+    """
+
+    stamp_s: np.ndarray
+    end_s: np.ndarray
+    w_ib_i: np.ndarray
+    f_i: np.ndarray
+    w_covariance: np.ndarray
+    f_covariance: np.ndarray
+
+
+def mean_covariance(sensor: SensorModel, window_s: np.ndarray) -> np.ndarray:
+    """(m, 9) diagonal covariance of a mean over each window: N^2 / T + q^2 / (6 T^2)."""
+    T = np.asarray(window_s, np.float64)[:, None]
+    variance = np.asarray(sensor.random_walk, np.float64) ** 2 / T
+    variance = variance + sensor.quantization ** 2 / (6.0 * T ** 2)
+    covariance = np.zeros((len(T), 9))
+    covariance[:, [0, 4, 8]] = variance  # FRD -> FLU keeps a diagonal's entries
+    return covariance
+
+
+def imu_rows(imu: ImuSamples, rate_hz: float | None, gyro: SensorModel | None = None,
+             accel: SensorModel | None = None) -> RosImu:
+    """Mean rate and specific force over consecutive blocks of ``round(imu_rate / rate_hz)``
+    samples (every sample for None; the last block may be shorter): ``sum(dtheta) / sum(dt)``,
+    ``sum(dv) / sum(dt)``, turned to FLU, with the covariances of ``gyro`` and ``accel``."""
+    per_block = 1 if rate_hz is None else max(
+        1, round(1.0 / (float(np.median(imu.dt_s)) * rate_hz)))
+    starts = np.arange(0, len(imu), per_block)
+    ends = np.r_[starts[1:], len(imu)] - 1
+    window = np.add.reduceat(imu.dt_s, starts)
+    begin = imu.time_s[starts] - imu.dt_s[starts]
+    zeros = np.zeros((len(starts), 9))
+    return RosImu(
+        stamp_s=0.5 * (begin + imu.time_s[ends]), end_s=imu.time_s[ends],
+        w_ib_i=np.add.reduceat(imu.dtheta_b, starts, axis=0) / window[:, None] * FRD_TO_FLU,
+        f_i=np.add.reduceat(imu.dv_b, starts, axis=0) / window[:, None] * FRD_TO_FLU,
+        w_covariance=zeros if gyro is None else mean_covariance(gyro, window),
+        f_covariance=zeros if accel is None else mean_covariance(accel, window))
+
+
+def _cdr_string(out: bytearray, text: str) -> None:
+    out += b"\x00" * (-(len(out) - len(CDR_LE_HEADER)) % 4)
+    data = text.encode() + b"\x00"
+    out += struct.pack("<I", len(data)) + data
+
+
+def tf_message(transforms: list[tuple[int, str, str, tuple, tuple]]) -> bytes:
+    """CDR of a ``tf2_msgs/msg/TFMessage``: each transform (stamp ns, parent frame, child
+    frame, translation x, y, z in m, rotation x, y, z, w) places the child in the parent."""
+    out = bytearray(CDR_LE_HEADER) + struct.pack("<I", len(transforms))
+    for stamp_ns, parent, child, translation, rotation in transforms:
+        out += struct.pack("<iI", *divmod(int(stamp_ns), 10**9))
+        _cdr_string(out, parent)
+        _cdr_string(out, child)
+        out += b"\x00" * (-(len(out) - len(CDR_LE_HEADER)) % 8)
+        out += struct.pack("<7d", *translation, *rotation)
+    return bytes(out)
+
+
+def static_transforms(stamp_ns: int) -> bytes:
+    """``/tf_static``: ``imu_link`` (FLU) in ``base_link_frd`` (the emulator's body FRD), a
+    rotation of pi about x at the same origin."""
+    return tf_message([(stamp_ns, BODY_FRD_FRAME_ID, IMU_FRAME_ID, (0.0, 0.0, 0.0),
+                        Q_XYZW_FRD_FLU)])
