@@ -97,13 +97,23 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+def _add_export(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export", help="a log in another tool's format")
+    formats = p.add_subparsers(dest="format", required=True)
+    ros2 = formats.add_parser("ros2", help="a ros2-profile MCAP of standard ROS 2 messages "
+                              "(sensor_msgs, nav_msgs, tf2_msgs; FLU/ENU frames)")
+    ros2.add_argument("log", help="MCAP log")
+    ros2.add_argument("out", help="the ROS 2 bag to write (.mcap)")
+    ros2.set_defaults(func=_cmd_export)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="imu-emulator",
         description="Flight tests of inertial coast through GPS outages in holding patterns.")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in (_add_run, _add_info, _add_replay, _add_report, _add_montecarlo, _add_spec,
-                _add_sweep):
+                _add_sweep, _add_export):
         add(sub)
     return parser
 
@@ -161,6 +171,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from imu_emulator.montecarlo import sweep_command
 
     return sweep_command(args.grid, dask=args.dask, out_dir=args.out)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from imu_emulator.ros2_export import export_ros2
+
+    counts = export_ros2(args.log, args.out)
+    print(f"{args.out}: {sum(counts.values())} messages on {len(counts)} topics")
+    return 0
 
 
 def _end_process(status: int) -> NoReturn:

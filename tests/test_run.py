@@ -269,3 +269,117 @@ def test_imu_ros_is_flu_level_flight_reads_plus_g_and_a_right_turn_a_negative_z_
     expected = -heading_rate * np.cos(np.radians(truth.roll_deg[rows])).mean()
     assert heading_rate > 0.9 * np.radians(3.0)  # a right, standard-rate turn
     np.testing.assert_allclose(w[turn, 2].mean(), expected, rtol=0.02)
+
+
+def _export(short_run: Path) -> Path:
+    out = short_run / "short.ros2.mcap"
+    if not out.exists():
+        done = subprocess.run([str(Path(sys.executable).parent / "imu-emulator"), "export",
+                               "ros2", str(short_run / "short.mcap"), str(out)],
+                              capture_output=True, text=True, timeout=120, check=False)
+        assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_export_ros2_is_read_whole_by_rosbags(short_run):
+    """The standard pure-Python ROS bag reader opens the export (ros2 profile, ros2msg
+    schemas only) and deserializes every message; the counts are the log's rows."""
+    from rosbags.highlevel import AnyReader
+
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    counts: dict[str, int] = {}
+    with AnyReader([out]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert types == {"/imu": "sensor_msgs/msg/Imu", "/gps/fix": "sensor_msgs/msg/NavSatFix",
+                     "/truth/fix": "sensor_msgs/msg/NavSatFix",
+                     "/nav/fix": "sensor_msgs/msg/NavSatFix",
+                     "/truth/odom": "nav_msgs/msg/Odometry", "/nav/odom": "nav_msgs/msg/Odometry",
+                     "/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage"}
+    assert counts == {"/imu": log.message_counts["/imu/ros"], "/gps/fix": len(log.gps.time_s),
+                      "/truth/fix": len(log.truth_state), "/nav/fix": len(log.nav),
+                      "/truth/odom": len(log.truth_state), "/nav/odom": len(log.nav),
+                      "/tf": len(log.truth_state), "/tf_static": 1}
+
+
+def _rosbag_messages(path: Path, topic: str) -> list:
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path]) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return [reader.deserialize(raw, c.msgtype)
+                for c, _, raw in reader.messages(connections=connections)]
+
+
+def test_export_ros2_imu_and_odometry_are_flu_in_enu(short_run):
+    """The export's /imu as /imu/ros (level +g on z, right turn negative z rate); truth
+    odometry in the ENU frame at the fix: the aircraft crosses the fix at the origin, flies
+    the inbound course 360 (north) with its FLU x along ENU y (yaw +90 deg) and its z up."""
+    from scipy.spatial.transform import Rotation
+
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    start = epoch_of(log)
+    imu = _rosbag_messages(out, "/imu")
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in imu]) - start
+    f_z = np.array([m.linear_acceleration.z for m in imu])
+    w_z = np.array([m.angular_velocity.z for m in imu])
+    a, b = _segment_middle(log, "straight")
+    assert abs(f_z[(t > a) & (t < b)].mean() - 9.797) < 0.03
+    a, b = _segment_middle(log, "turn")
+    assert w_z[(t > a) & (t < b)].mean() < -0.9 * np.radians(3.0) * np.cos(np.radians(20.0))
+    assert {m.header.frame_id for m in imu} == {"imu_link"}
+
+    odom = _rosbag_messages(out, "/truth/odom")
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in odom]) - start
+    position = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for m in odom])
+    crossing = next(e.time_s for e in log.events if e.message == "fix_crossing")
+    assert np.hypot(*position[np.argmin(abs(t - crossing))]) < 30.0  # LNAV's few metres
+    q = np.array([[m.pose.pose.orientation.x, m.pose.pose.orientation.y,
+                   m.pose.pose.orientation.z, m.pose.pose.orientation.w] for m in odom])
+    approach = t < crossing - 5.0  # straight in on the inbound course (direct entry)
+    assert approach.sum() > 200  # 0.5 min to the fix at 10 Hz
+    rotation = Rotation.from_quat(q[approach])  # scalar-last, as ROS
+    yaw = rotation.as_euler("ZYX", degrees=True)[:, 0]
+    np.testing.assert_allclose(yaw, 90.0, atol=3.0)
+    assert (rotation.apply([0.0, 0.0, 1.0])[:, 2] > 0.99).all()  # body z up, level
+    v_x = np.array([m.twist.twist.linear.x for m in odom])[approach]
+    ground_speed = np.hypot(log.truth_state.velocity_north_mps,
+                            log.truth_state.velocity_east_mps)[approach]
+    np.testing.assert_allclose(v_x, ground_speed, rtol=0.01)  # forward along FLU x
+
+
+def test_export_ros2_nav_covariances_are_the_filters_sigmas(short_run):
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    err, filt = log.nav_error, log.nav_filter
+    fixes = _rosbag_messages(out, "/nav/fix")
+    covariance = np.array([m.position_covariance for m in fixes])
+    np.testing.assert_array_equal(covariance[:, 0], err.sigma_east_m ** 2)  # ENU
+    np.testing.assert_array_equal(covariance[:, 4], err.sigma_north_m ** 2)
+    np.testing.assert_array_equal(covariance[:, 8], err.sigma_down_m ** 2)
+    odom = _rosbag_messages(out, "/nav/odom")
+    pose = np.array([m.pose.covariance for m in odom]).reshape(-1, 6, 6)
+    np.testing.assert_array_equal(pose[:, 0, 0], err.sigma_east_m ** 2)
+    np.testing.assert_array_equal(pose[:, 5, 5], filt.sigma_attitude_down_rad ** 2)
+    twist = np.array([m.twist.covariance for m in odom]).reshape(-1, 6, 6)[:, :3, :3]
+    # a rotation keeps the trace of the velocity covariance
+    total = (filt.sigma_velocity_north_mps ** 2 + filt.sigma_velocity_east_mps ** 2
+             + filt.sigma_velocity_down_mps ** 2)
+    np.testing.assert_allclose(np.trace(twist, axis1=1, axis2=2), total, rtol=1e-12)
+
+
+def test_export_ros2_of_a_missing_log_is_one_line(tmp_path, capsys):
+    assert main(["export", "ros2", str(tmp_path / "none.mcap"), str(tmp_path / "out.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "none.mcap" in err[0], err
+    assert not (tmp_path / "out.mcap").exists()
+
+
+def epoch_of(log) -> float:
+    from imu_emulator.record import epoch_ns
+
+    return epoch_ns(log.epoch_utc) * 1e-9

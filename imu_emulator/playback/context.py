@@ -8,36 +8,15 @@ planner (:func:`imu_emulator.flight.plan.plan_flight`) at the true airspeed flow
 with, to the autothrottle's tolerance).
 """
 
-import tomllib
-
 import numpy as np
 
-from imu_emulator.errors import LogError, ScenarioError
 from imu_emulator.flight.fdm import load_settings
 from imu_emulator.flight.hold import HoldGeometry
 from imu_emulator.flight.plan import plan_flight, wind_vector_ne
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.record.reader import Log
-from imu_emulator.scenario import Scenario, from_dict
+from imu_emulator.scenario import Scenario
 from imu_emulator.units import DEG_TO_RAD
-
-
-def log_scenario(log: Log, source: str = "<log>") -> Scenario:
-    """The resolved scenario of a log's ``scenario`` metadata.
-
-    Raises
-    ------
-    LogError
-        If the log has no scenario metadata or it is not a valid scenario.
-    """
-    if not log.scenario_toml.strip():
-        raise LogError(f"{source}: no 'scenario' metadata; playback needs the holding fix")
-    try:
-        return from_dict(tomllib.loads(log.scenario_toml), source=f"{source} scenario metadata")
-    except tomllib.TOMLDecodeError as exc:
-        raise LogError(f"{source}: scenario metadata is not TOML: {exc}") from None
-    except ScenarioError as exc:
-        raise LogError(str(exc)) from None
 
 
 def _event_time(events: tuple[FlightEvent, ...], message: str, default: float) -> float:

@@ -22,12 +22,12 @@ import numpy as np
 import rerun as rr
 
 from imu_emulator.errors import LogError
-from imu_emulator.record.reader import Log
+from imu_emulator.record.reader import Log, log_scenario
 from imu_emulator.record.timebase import NS_PER_S, epoch_ns
 from imu_emulator.units import DEG_TO_RAD, DPH_TO_RPS, NM_TO_M, UG_TO_MPS2
 
-from .context import gps_available, hold_geometry, log_scenario
-from .frames import LocalFrame, enu_of_ned, quat_enu_body
+from ..local_frame import LocalFrame, enu_of_ned, quat_enu_body
+from .context import gps_available, hold_geometry
 
 APPLICATION_ID = "imu_emulator"
 FLIGHT_TIME = "flight_time"

@@ -17,11 +17,11 @@ carrying the partial ``Log``, for a truncated or damaged file) and ``info(path) 
 """
 
 from .nav_error import nav_error
-from .reader import Log, PartialLogError, info, load
+from .reader import Log, PartialLogError, info, load, log_scenario
 from .timebase import epoch_ns, log_time_ns
 from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
 from .writer import LogWriter, package_versions
 
 __all__ = ["LogWriter", "package_versions", "load", "info", "Log", "PartialLogError",
-           "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack", "FilterTrack",
-           "FixTrack", "ImuTrack", "InnovationTrack"]
+           "log_scenario", "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack",
+           "FilterTrack", "FixTrack", "ImuTrack", "InnovationTrack"]

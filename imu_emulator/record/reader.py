@@ -8,15 +8,17 @@ messages are decoded with numpy from the chunk bytes; the float64 values come ba
 ``/imu`` messages hold blocks of samples; :attr:`Log.imu` holds every sample.
 """
 
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from google.protobuf.message import DecodeError
 
-from ..errors import LogError
+from ..errors import LogError, ScenarioError
 from ..flight.truth import FlightEvent
 from ..imu.samples import ImuSamples
+from ..scenario import Scenario, from_dict
 from . import payloads, tracks
 from .container import ChannelData, Scan, scan
 from .schemas import TRACK_MESSAGES
@@ -278,3 +280,21 @@ def info(path: str | Path) -> str:
               f"  {'topic':<17} {'schema':<26} {'encoding':<9} {'messages':>9}  time_s span",
               *rows, "scenario:", scenario.get("toml", "  (no scenario metadata)").rstrip()]
     return "\n".join(lines) + "\n"
+
+
+def log_scenario(log: Log, source: str = "<log>") -> Scenario:
+    """The resolved scenario of a log's ``scenario`` metadata.
+
+    Raises
+    ------
+    LogError
+        If the log has no scenario metadata or it is not a valid scenario.
+    """
+    if not log.scenario_toml.strip():
+        raise LogError(f"{source}: no 'scenario' metadata; playback needs the holding fix")
+    try:
+        return from_dict(tomllib.loads(log.scenario_toml), source=f"{source} scenario metadata")
+    except tomllib.TOMLDecodeError as exc:
+        raise LogError(f"{source}: scenario metadata is not TOML: {exc}") from None
+    except ScenarioError as exc:
+        raise LogError(str(exc)) from None

@@ -18,12 +18,14 @@ end of the 4-byte encapsulation header; strings as a uint32 length with the NUL,
 """
 
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..imu.model import SensorModel
 from ..imu.samples import ImuSamples
+from . import wire
 
 IMU_FRAME_ID = "imu_link"
 BODY_FRD_FRAME_ID = "base_link_frd"
@@ -43,6 +45,12 @@ _DEFINITIONS = {
                                 "geometry_msgs/Quaternion rotation"),
     "geometry_msgs/TransformStamped": ("std_msgs/Header header\nstring child_frame_id\n"
                                        "geometry_msgs/Transform transform"),
+    "sensor_msgs/NavSatStatus": "int8 status\nuint16 service",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Pose": "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
+    "geometry_msgs/PoseWithCovariance": "geometry_msgs/Pose pose\nfloat64[36] covariance",
+    "geometry_msgs/Twist": "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
+    "geometry_msgs/TwistWithCovariance": "geometry_msgs/Twist twist\nfloat64[36] covariance",
 }
 
 
@@ -67,6 +75,19 @@ TF_MESSAGE_MSG = msgdef(
     "geometry_msgs/TransformStamped[] transforms",
     ("geometry_msgs/TransformStamped", "std_msgs/Header", "builtin_interfaces/Time",
      "geometry_msgs/Transform", "geometry_msgs/Vector3", "geometry_msgs/Quaternion"))
+NAVSATFIX_MESSAGE_NAME = "sensor_msgs/msg/NavSatFix"
+NAVSATFIX_MESSAGE_MSG = msgdef(
+    "std_msgs/Header header\nsensor_msgs/NavSatStatus status\nfloat64 latitude\n"
+    "float64 longitude\nfloat64 altitude\nfloat64[9] position_covariance\n"
+    "uint8 position_covariance_type",
+    ("std_msgs/Header", "builtin_interfaces/Time", "sensor_msgs/NavSatStatus"))
+ODOMETRY_MESSAGE_NAME = "nav_msgs/msg/Odometry"
+ODOMETRY_MESSAGE_MSG = msgdef(
+    "std_msgs/Header header\nstring child_frame_id\n"
+    "geometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
+    ("std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/PoseWithCovariance",
+     "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion",
+     "geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist", "geometry_msgs/Vector3"))
 CDR_LE_HEADER = b"\x00\x01\x00\x00"
 
 
@@ -120,6 +141,28 @@ def imu_rows(imu: ImuSamples, rate_hz: float | None, gyro: SensorModel | None = 
         f_i=np.add.reduceat(imu.dv_b, starts, axis=0) / window[:, None] * FRD_TO_FLU,
         w_covariance=zeros if gyro is None else mean_covariance(gyro, window),
         f_covariance=zeros if accel is None else mean_covariance(accel, window))
+
+
+def cdr_layout(fields: Sequence[tuple]) -> wire.FixedLayout:
+    """The fixed-width CDR layout of a message whose strings are constants: each field is
+    ``(name, dtype, shape)`` or ``(name, dtype)`` (a data column, dtype ``"<..."`` or
+    ``"|..."``, aligned to its item size) or ``(name, text)`` (a constant string, aligned to
+    4), in the message's field order."""
+    segments = [wire.const("_encapsulation", CDR_LE_HEADER)]
+    offset = 0
+    for k, (name, kind, *shape) in enumerate(fields):
+        text = not kind.startswith(("<", "|"))
+        align = 4 if text else np.dtype(kind).itemsize
+        if -offset % align:
+            segments.append(wire.const(f"_pad{k}", bytes(-offset % align)))
+            offset += -offset % align
+        if text:
+            data = kind.encode() + b"\x00"
+            segments.append(wire.const(name, struct.pack("<I", len(data)) + data))
+        else:
+            segments.append(wire.Segment(name, kind, shape[0] if shape else ()))
+        offset += np.dtype((segments[-1].dtype, segments[-1].shape)).itemsize
+    return wire.FixedLayout(segments)
 
 
 def _cdr_string(out: bytearray, text: str) -> None:

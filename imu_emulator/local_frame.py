@@ -1,9 +1,11 @@
-"""Frames of the 3D view: the local level frame at the holding fix, NED to ENU, body axes.
+"""The local level frame at the holding fix, NED to ENU, body axes: what the 3D views (Rerun,
+Foxglove) and the ROS 2 export place the aircraft in.
 
-Rerun's 3D view is drawn right-handed with z up, so the NED frame at the fix is shown with its
-axes reordered to east, north, up (``C_ENU_NED``, a proper rotation: 180 deg about the
-north-east bisector). Positions go through ECEF, ``dr_n = C_ne (r_e - r_e_origin)`` (Groves 2013
-eq. (2.150) for ``C_en``), exact at any distance.
+3D viewers draw right-handed with z up, and ROS's local frames are ENU (REP 103), so the NED
+frame at the fix is shown with its axes reordered to east, north, up (``C_ENU_NED``, a proper
+rotation: 180 deg about the north-east bisector). Positions go through ECEF,
+``dr_n = C_ne (r_e - r_e_origin)`` (Groves 2013 eq. (2.150) for ``C_en``), exact at any
+distance.
 """
 
 from dataclasses import dataclass

@@ -1,0 +1,223 @@
+"""``imu-emulator export ros2``: a flight-test log as a ROS 2 bag of standard messages only.
+
+The output is an MCAP file with the ``ros2`` profile and ``ros2msg`` schemas (what ROS 2's
+rosbag2 MCAP storage writes), readable by ``ros2 bag``, rosbags and Foxglove without this
+project. Frames follow REP 103 and REP 105: ``map`` is ENU at the holding fix (origin at the
+median truth height), ``base_link`` the aircraft body FLU, ``imu_link`` the IMU (FLU, REP 145).
+
+==================  =========================  =============================================
+topic               type                       content
+==================  =========================  =============================================
+``/imu``            sensor_msgs/msg/Imu        mean rates and specific force in ``imu_link``,
+                                               at ``record.imu_ros_hz``, noise covariances
+``/gps/fix``        sensor_msgs/msg/NavSatFix  fixes that reached the filter, their covariance
+``/truth/fix``      sensor_msgs/msg/NavSatFix  truth at ``record.truth_hz``, zero covariance
+``/nav/fix``        sensor_msgs/msg/NavSatFix  nav with the filter's position covariance
+``/truth/odom``     nav_msgs/msg/Odometry      truth pose and body velocity in ``map``
+``/nav/odom``       nav_msgs/msg/Odometry      nav pose and velocity with the filter's sigmas
+``/tf``             tf2_msgs/msg/TFMessage     ``base_link`` (truth) in ``map``
+``/tf_static``      tf2_msgs/msg/TFMessage     ``base_link_frd`` in ``base_link`` and
+                                               ``imu_link`` in ``base_link_frd`` (pi about x)
+==================  =========================  =============================================
+
+Covariances are row-major in the message's frame: NavSatFix in ENU (m^2), Odometry pose in
+``map`` (x, y, z, then rotations about its x, y, z axes: east, north, up), Odometry twist in
+``base_link``. Odometry carries no angular rate: zero, with the variance ``UNKNOWN_VARIANCE``
+that marks it unmeasured; ``/imu`` has the rates.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+
+from imu_emulator.errors import LogError
+from imu_emulator.imu import ImuModel
+from imu_emulator.local_frame import C_ENU_NED, LocalFrame, enu_of_ned, quat_enu_body
+from imu_emulator.record import load, log_scenario, payloads, ros
+from imu_emulator.record.reader import Log
+from imu_emulator.record.timebase import epoch_ns, log_time_ns
+from imu_emulator.record.tracks import StateTrack
+from imu_emulator.rotations import quat_multiply_stack, quat_to_dcm_stack
+from imu_emulator.units import DEG_TO_RAD
+
+MAP_FRAME_ID = "map"
+UNKNOWN_VARIANCE = 1e6
+NAVSAT_STATUS_FIX, NAVSAT_SERVICE_GPS = 0, 1  # sensor_msgs/NavSatStatus
+COVARIANCE_DIAGONAL_KNOWN = 2  # sensor_msgs/NavSatFix.position_covariance_type
+_Q_FRD_FLU = np.array([0.0, 1.0, 0.0, 0.0])  # Hamilton scalar-first: pi about x
+_HEADER = (("stamp_sec", "<i4"), ("stamp_nanosec", "<u4"))
+NAVSATFIX_LAYOUT = ros.cdr_layout([
+    *_HEADER, ("_frame_id", ros.BODY_FLU_FRAME_ID), ("status", "|i1"), ("service", "<u2"),
+    ("latitude", "<f8"), ("longitude", "<f8"), ("altitude", "<f8"),
+    ("position_covariance", "<f8", (9,)), ("position_covariance_type", "|u1")])
+ODOMETRY_LAYOUT = ros.cdr_layout([
+    *_HEADER, ("_frame_id", MAP_FRAME_ID), ("_child_frame_id", ros.BODY_FLU_FRAME_ID),
+    ("position", "<f8", (3,)), ("orientation", "<f8", (4,)), ("pose_covariance", "<f8", (36,)),
+    ("linear", "<f8", (3,)), ("angular", "<f8", (3,)), ("twist_covariance", "<f8", (36,))])
+TF_LAYOUT = ros.cdr_layout([
+    ("transforms_length", "<u4"), *_HEADER, ("_frame_id", MAP_FRAME_ID),
+    ("_child_frame_id", ros.BODY_FLU_FRAME_ID), ("translation", "<f8", (3,)),
+    ("rotation", "<f8", (4,))])
+"""sensor_msgs/NavSatFix, nav_msgs/Odometry and a one-transform tf2_msgs/TFMessage in CDR."""
+
+
+def _diag(variances: np.ndarray, size: int) -> np.ndarray:
+    """(n, size * size) row-major covariances with ``variances`` (n, size) on the diagonal."""
+    out = np.zeros((len(variances), size, size))
+    idx = np.arange(size)
+    out[:, idx, idx] = variances
+    return out.reshape(len(variances), size * size)
+
+
+def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
+    return np.asarray(q_wxyz)[:, [1, 2, 3, 0]]
+
+
+class _Bag:
+    """Each topic's messages as fixed-width rows, written in log-time order at the end."""
+
+    def __init__(self, epoch: int) -> None:
+        self.epoch = epoch
+        self.topics: list[tuple[str, str, str, np.ndarray, np.ndarray]] = []
+
+    def stamps(self, time_s: np.ndarray) -> dict[str, np.ndarray]:
+        return payloads.stamp_columns(log_time_ns(time_s=np.asarray(time_s, np.float64),
+                                                  epoch_ns=self.epoch))
+
+    def add(self, topic: str, message_type: tuple[str, str], log_time_s: np.ndarray,
+            messages: np.ndarray | list[bytes]) -> None:
+        lt = log_time_ns(time_s=np.asarray(log_time_s, np.float64), epoch_ns=self.epoch)
+        self.topics.append((topic, *message_type, lt, messages))
+
+    def write(self, path: Path) -> dict[str, int]:
+        with open(path, "wb") as f:
+            writer = Writer(f, compression=CompressionType.ZSTD)
+            writer.start(profile="ros2", library="imu-emulator export ros2")
+            schema_ids: dict[str, int] = {}
+            channels = []
+            for topic, name, text, _, _ in self.topics:
+                if name not in schema_ids:
+                    schema_ids[name] = writer.register_schema(name, SchemaEncoding.ROS2,
+                                                              text.encode())
+                channels.append(writer.register_channel(topic, MessageEncoding.CDR,
+                                                        schema_ids[name]))
+            which = np.concatenate([np.full(len(t[3]), k) for k, t in enumerate(self.topics)])
+            row = np.concatenate([np.arange(len(t[3])) for t in self.topics])
+            times = np.concatenate([t[3] for t in self.topics])
+            for k in np.lexsort((which, times)).tolist():
+                topic, *_, lt, messages = self.topics[which[k]]
+                data = messages[row[k]]
+                writer.add_message(channels[which[k]], log_time=int(lt[row[k]]),
+                                   data=data if isinstance(data, bytes) else data.tobytes(),
+                                   publish_time=int(lt[row[k]]), sequence=int(row[k]))
+            writer.finish()
+        return {t[0]: len(t[3]) for t in self.topics}
+
+
+_IMU = (ros.IMU_MESSAGE_NAME, ros.IMU_MESSAGE_MSG)
+_NAVSATFIX = (ros.NAVSATFIX_MESSAGE_NAME, ros.NAVSATFIX_MESSAGE_MSG)
+_ODOMETRY = (ros.ODOMETRY_MESSAGE_NAME, ros.ODOMETRY_MESSAGE_MSG)
+_TF = (ros.TF_MESSAGE_NAME, ros.TF_MESSAGE_MSG)
+
+
+def _imu(bag: _Bag, log: Log, imu_ros_hz: float | None, model: ImuModel) -> None:
+    rows = ros.imu_rows(log.imu, imu_ros_hz, model.gyro, model.accel)
+    n = len(rows.stamp_s)
+    bag.add("/imu", _IMU, rows.end_s, payloads.ros_imu_layout(ros.IMU_FRAME_ID).pack(n, {
+        **bag.stamps(rows.stamp_s), "angular_velocity": rows.w_ib_i,
+        "linear_acceleration": rows.f_i, "angular_velocity_covariance": rows.w_covariance,
+        "linear_acceleration_covariance": rows.f_covariance}))
+
+
+def _fixes(bag: _Bag, topic: str, time_s: np.ndarray, lat_deg: np.ndarray,
+           lon_deg: np.ndarray, alt_m: np.ndarray, covariance_enu: np.ndarray) -> None:
+    bag.add(topic, _NAVSATFIX, time_s, NAVSATFIX_LAYOUT.pack(len(time_s), {
+        **bag.stamps(time_s), "status": NAVSAT_STATUS_FIX, "service": NAVSAT_SERVICE_GPS,
+        "latitude": lat_deg, "longitude": lon_deg, "altitude": alt_m,
+        "position_covariance": covariance_enu,
+        "position_covariance_type": COVARIANCE_DIAGONAL_KNOWN}))
+
+
+def pose_enu_flu(frame: LocalFrame, state: StateTrack) -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray]:
+    """(n, 3) ENU position at the fix, (n, 4) Hamilton scalar-first ``q_enu_flu`` (body FLU
+    -> ENU: ``q_enu_frd (x) q_frd_flu``) and (n, 3, 3) ``C_flu_ned`` of state rows."""
+    ned = frame.ned_m(state.latitude_deg * DEG_TO_RAD, state.longitude_deg * DEG_TO_RAD,
+                      state.altitude_m)
+    q_enu_frd = quat_enu_body(state.roll_deg, state.pitch_deg, state.heading_deg)
+    q = quat_multiply_stack(q_enu_frd, np.ascontiguousarray(
+        np.broadcast_to(_Q_FRD_FLU, q_enu_frd.shape)))
+    C_flu_ned = np.einsum("nji,jk->nik", quat_to_dcm_stack(q), C_ENU_NED)  # C_flu_enu C_enu_ned
+    return enu_of_ned(ned), q, C_flu_ned
+
+
+def _odometry(bag: _Bag, topic: str, frame: LocalFrame, state: StateTrack,
+              pose_variance: np.ndarray, velocity_variance_ned: np.ndarray) -> None:
+    """``pose_variance`` (n, 6): ENU position and rotations about E, N, U; the NED velocity
+    variances (n, 3) turn into the body FLU twist covariance ``C P C^T``."""
+    position, q, C_flu_ned = pose_enu_flu(frame, state)
+    v_ned = np.stack([state.velocity_north_mps, state.velocity_east_mps,
+                      state.velocity_down_mps], axis=1)
+    n = len(v_ned)
+    twist = np.zeros((n, 6, 6))
+    twist[:, :3, :3] = np.einsum("nij,nj,nkj->nik", C_flu_ned, velocity_variance_ned, C_flu_ned)
+    twist[:, [3, 4, 5], [3, 4, 5]] = UNKNOWN_VARIANCE
+    bag.add(topic, _ODOMETRY, state.time_s, ODOMETRY_LAYOUT.pack(n, {
+        **bag.stamps(state.time_s), "position": position, "orientation": _xyzw(q),
+        "pose_covariance": _diag(pose_variance, 6),
+        "linear": np.einsum("nij,nj->ni", C_flu_ned, v_ned), "angular": 0.0,
+        "twist_covariance": twist.reshape(n, 36)}))
+
+
+def _transforms(bag: _Bag, frame: LocalFrame, truth: StateTrack) -> None:
+    position, q, _ = pose_enu_flu(frame, truth)
+    bag.add("/tf", _TF, truth.time_s, TF_LAYOUT.pack(len(truth.time_s), {
+        "transforms_length": 1, **bag.stamps(truth.time_s), "translation": position,
+        "rotation": _xyzw(q)}))
+    start = int(log_time_ns(time_s=truth.time_s[:1], epoch_ns=bag.epoch)[0])
+    zero = (0.0, 0.0, 0.0)
+    bag.add("/tf_static", _TF, truth.time_s[:1], [ros.tf_message([
+        (start, ros.BODY_FLU_FRAME_ID, ros.BODY_FRD_FRAME_ID, zero, ros.Q_XYZW_FRD_FLU),
+        (start, ros.BODY_FRD_FRAME_ID, ros.IMU_FRAME_ID, zero, ros.Q_XYZW_FRD_FLU)])])
+
+
+def export_ros2(log_path: str | Path, out_path: str | Path) -> dict[str, int]:
+    """Write the ROS 2 bag of a log; returns the messages written per topic.
+
+    Raises
+    ------
+    LogError
+        If the log cannot be read whole, has no scenario metadata, or holds no truth.
+    """
+    log = load(log_path)
+    if len(log.truth_state) == 0:
+        raise LogError(f"{log_path}: no /truth/state rows: nothing to export")
+    s = log_scenario(log, str(log_path))
+    frame = LocalFrame(s.hold.fix_lat_deg * DEG_TO_RAD, s.hold.fix_lon_deg * DEG_TO_RAD,
+                       float(np.median(log.truth_state.altitude_m)))
+    bag = _Bag(epoch_ns(log.epoch_utc))
+    _imu(bag, log, s.record.imu_ros_hz or None, ImuModel.from_config(s.imu))
+    gps = log.gps
+    _fixes(bag, "/gps/fix", gps.time_s, gps.latitude_deg, gps.longitude_deg, gps.altitude_m,
+           gps.position_covariance)
+    truth, nav, err, filt = log.truth_state, log.nav, log.nav_error, log.nav_filter
+    if not len(nav) == len(err) == len(filt):
+        raise LogError(f"{log_path}: /nav/state, /nav/error and /nav/filter hold {len(nav)}, "
+                       f"{len(err)} and {len(filt)} rows: must be the same nav times")
+    _fixes(bag, "/truth/fix", truth.time_s, truth.latitude_deg, truth.longitude_deg,
+           truth.altitude_m, np.zeros((len(truth), 9)))
+    sigma_enu = np.stack([err.sigma_east_m, err.sigma_north_m, err.sigma_down_m], axis=1)
+    _fixes(bag, "/nav/fix", nav.time_s, nav.latitude_deg, nav.longitude_deg, nav.altitude_m,
+           _diag(sigma_enu**2, 3))
+    _odometry(bag, "/truth/odom", frame, truth, np.zeros((len(truth), 6)),
+              np.zeros((len(truth), 3)))
+    attitude_enu = np.stack([filt.sigma_attitude_east_rad, filt.sigma_attitude_north_rad,
+                             filt.sigma_attitude_down_rad], axis=1)
+    velocity_ned = np.stack([filt.sigma_velocity_north_mps, filt.sigma_velocity_east_mps,
+                             filt.sigma_velocity_down_mps], axis=1)
+    _odometry(bag, "/nav/odom", frame, nav, np.hstack([sigma_enu, attitude_enu]) ** 2,
+              velocity_ned**2)
+    _transforms(bag, frame, truth)
+    return bag.write(Path(out_path))
