@@ -13,7 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from imu_emulator import earth
-from imu_emulator.rotations import dcm_to_quat, euler_to_quat_stack, quat_multiply_stack
+from imu_emulator.rotations import (
+    dcm_to_quat,
+    euler_to_quat_stack,
+    quat_multiply_stack,
+    quat_to_dcm_stack,
+)
 from imu_emulator.units import DEG_TO_RAD
 
 C_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -68,3 +73,22 @@ def quat_enu_body(roll_deg: np.ndarray, pitch_deg: np.ndarray, heading_deg: np.n
                                np.asarray(heading_deg, np.float64) * DEG_TO_RAD)
     q_enu_ned = np.broadcast_to(dcm_to_quat(C_ENU_NED), q_nb.shape)
     return quat_multiply_stack(np.ascontiguousarray(q_enu_ned), q_nb)
+
+
+Q_FRD_FLU = np.array([0.0, 1.0, 0.0, 0.0])
+"""Hamilton scalar-first rotation between body FRD and FLU (REP 103): pi about x."""
+
+
+def pose_enu_flu(frame: LocalFrame, lat_deg: np.ndarray, lon_deg: np.ndarray,
+                 alt_m: np.ndarray, roll_deg: np.ndarray, pitch_deg: np.ndarray,
+                 heading_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pose of the body FLU in the ENU frame at the fix, from geodetic positions and z-y-x
+    Euler angles in NED, (n,) each: (n, 3) ENU position, (n, 4) Hamilton scalar-first
+    ``q_enu_flu = q_enu_frd (x) q_frd_flu`` and (n, 3, 3) ``C_flu_ned``."""
+    ned = frame.ned_m(np.asarray(lat_deg) * DEG_TO_RAD, np.asarray(lon_deg) * DEG_TO_RAD,
+                      alt_m)
+    q_enu_frd = quat_enu_body(roll_deg, pitch_deg, heading_deg)
+    q = quat_multiply_stack(q_enu_frd, np.ascontiguousarray(
+        np.broadcast_to(Q_FRD_FLU, q_enu_frd.shape)))
+    C_flu_ned = np.einsum("nji,jk->nik", quat_to_dcm_stack(q), C_ENU_NED)  # C_flu_enu C_enu_ned
+    return enu_of_ned(ned), q, C_flu_ned

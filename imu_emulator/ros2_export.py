@@ -34,19 +34,17 @@ from mcap.writer import CompressionType, Writer
 
 from imu_emulator.errors import LogError
 from imu_emulator.imu import ImuModel
-from imu_emulator.local_frame import C_ENU_NED, LocalFrame, enu_of_ned, quat_enu_body
+from imu_emulator.local_frame import LocalFrame, pose_enu_flu
 from imu_emulator.record import load, log_scenario, payloads, ros
 from imu_emulator.record.reader import Log
 from imu_emulator.record.timebase import epoch_ns, log_time_ns
 from imu_emulator.record.tracks import StateTrack
-from imu_emulator.rotations import quat_multiply_stack, quat_to_dcm_stack
 from imu_emulator.units import DEG_TO_RAD
 
 MAP_FRAME_ID = "map"
 UNKNOWN_VARIANCE = 1e6
 NAVSAT_STATUS_FIX, NAVSAT_SERVICE_GPS = 0, 1  # sensor_msgs/NavSatStatus
 COVARIANCE_DIAGONAL_KNOWN = 2  # sensor_msgs/NavSatFix.position_covariance_type
-_Q_FRD_FLU = np.array([0.0, 1.0, 0.0, 0.0])  # Hamilton scalar-first: pi about x
 _HEADER = (("stamp_sec", "<i4"), ("stamp_nanosec", "<u4"))
 NAVSATFIX_LAYOUT = ros.cdr_layout([
     *_HEADER, ("_frame_id", ros.BODY_FLU_FRAME_ID), ("status", "|i1"), ("service", "<u2"),
@@ -140,24 +138,16 @@ def _fixes(bag: _Bag, topic: str, time_s: np.ndarray, lat_deg: np.ndarray,
         "position_covariance_type": COVARIANCE_DIAGONAL_KNOWN}))
 
 
-def pose_enu_flu(frame: LocalFrame, state: StateTrack) -> tuple[np.ndarray, np.ndarray,
-                                                                  np.ndarray]:
-    """(n, 3) ENU position at the fix, (n, 4) Hamilton scalar-first ``q_enu_flu`` (body FLU
-    -> ENU: ``q_enu_frd (x) q_frd_flu``) and (n, 3, 3) ``C_flu_ned`` of state rows."""
-    ned = frame.ned_m(state.latitude_deg * DEG_TO_RAD, state.longitude_deg * DEG_TO_RAD,
-                      state.altitude_m)
-    q_enu_frd = quat_enu_body(state.roll_deg, state.pitch_deg, state.heading_deg)
-    q = quat_multiply_stack(q_enu_frd, np.ascontiguousarray(
-        np.broadcast_to(_Q_FRD_FLU, q_enu_frd.shape)))
-    C_flu_ned = np.einsum("nji,jk->nik", quat_to_dcm_stack(q), C_ENU_NED)  # C_flu_enu C_enu_ned
-    return enu_of_ned(ned), q, C_flu_ned
+def _pose(frame: LocalFrame, state: StateTrack) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return pose_enu_flu(frame, state.latitude_deg, state.longitude_deg, state.altitude_m,
+                        state.roll_deg, state.pitch_deg, state.heading_deg)
 
 
 def _odometry(bag: _Bag, topic: str, frame: LocalFrame, state: StateTrack,
               pose_variance: np.ndarray, velocity_variance_ned: np.ndarray) -> None:
     """``pose_variance`` (n, 6): ENU position and rotations about E, N, U; the NED velocity
     variances (n, 3) turn into the body FLU twist covariance ``C P C^T``."""
-    position, q, C_flu_ned = pose_enu_flu(frame, state)
+    position, q, C_flu_ned = _pose(frame, state)
     v_ned = np.stack([state.velocity_north_mps, state.velocity_east_mps,
                       state.velocity_down_mps], axis=1)
     n = len(v_ned)
@@ -172,15 +162,12 @@ def _odometry(bag: _Bag, topic: str, frame: LocalFrame, state: StateTrack,
 
 
 def _transforms(bag: _Bag, frame: LocalFrame, truth: StateTrack) -> None:
-    position, q, _ = pose_enu_flu(frame, truth)
+    position, q, _ = _pose(frame, truth)
     bag.add("/tf", _TF, truth.time_s, TF_LAYOUT.pack(len(truth.time_s), {
         "transforms_length": 1, **bag.stamps(truth.time_s), "translation": position,
         "rotation": _xyzw(q)}))
     start = int(log_time_ns(time_s=truth.time_s[:1], epoch_ns=bag.epoch)[0])
-    zero = (0.0, 0.0, 0.0)
-    bag.add("/tf_static", _TF, truth.time_s[:1], [ros.tf_message([
-        (start, ros.BODY_FLU_FRAME_ID, ros.BODY_FRD_FRAME_ID, zero, ros.Q_XYZW_FRD_FLU),
-        (start, ros.BODY_FRD_FRAME_ID, ros.IMU_FRAME_ID, zero, ros.Q_XYZW_FRD_FLU)])])
+    bag.add("/tf_static", _TF, truth.time_s[:1], [ros.static_transforms(start)])
 
 
 def export_ros2(log_path: str | Path, out_path: str | Path) -> dict[str, int]:

@@ -138,6 +138,8 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.nav_error = log.write_nav(
         nav, flight.truth, fix_lat_rad=hold.fix_lat_rad, fix_lon_rad=hold.fix_lon_rad,
         inbound_course_rad=hold.inbound_course_rad)
+    log.write_poses(flight.truth, nav, truth_hz=s.record.truth_hz, fix_lat_rad=hold.fix_lat_rad,
+                    fix_lon_rad=hold.fix_lon_rad)
     clock.lap("record_s", t)
 
 

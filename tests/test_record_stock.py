@@ -118,7 +118,8 @@ def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
                 "/nav/state": len(flight.nav), "/nav/fix": fixes,
                 "/nav/error": len(flight.nav), "/nav/filter": len(flight.nav),
                 "/nav/innovation": len(flight.nav.innovation_time_s),
-                "/events": len(flight.events) + 2}
+                "/events": len(flight.events) + 2, "/truth/pose": fixes,
+                "/nav/pose": fixes, "/tf": fixes}
     assert summary["iter_counts"] == expected
     assert summary["stat_counts"] == expected
     assert set(summary["topics"]) == set(expected)
@@ -158,15 +159,22 @@ def test_imu_channels_hold_every_sample_bit_for_bit(stock):
     assert (arrays["/imu/ros:orientation_covariance"][:, 0] == -1.0).all()
 
 
-def test_tf_static_places_the_flu_imu_link_in_the_frd_body(stock):
-    """REP 145: imu_link (FLU) in the emulator's body frame base_link_frd, pi about x."""
+def test_tf_static_chains_body_flu_body_frd_and_the_flu_imu_link(stock):
+    """REP 103/145: base_link (FLU) -> base_link_frd (the emulator's body) -> imu_link (FLU),
+    each pi about x, so imu_link is base_link: level, +g up reads +g on the IMU's z."""
     _, _, arrays, _ = stock
-    assert arrays["/tf_static:transforms.0.header.frame_id"].tolist() == ["base_link_frd"]
-    assert arrays["/tf_static:transforms.0.child_frame_id"].tolist() == ["imu_link"]
-    q = [arrays[f"/tf_static:transforms.0.transform.rotation.{c}"][0] for c in "xyzw"]
-    flu_in_frd = Rotation.from_quat(q).as_matrix()  # scipy: scalar-last, as ROS
-    np.testing.assert_allclose(flu_in_frd @ [0.0, 0.0, 9.8], [0.0, 0.0, -9.8], atol=1e-12)
-    np.testing.assert_allclose(flu_in_frd @ [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], atol=1e-12)
+    chain = []
+    for k in range(2):
+        parent = arrays[f"/tf_static:transforms.{k}.header.frame_id"][0]
+        child = arrays[f"/tf_static:transforms.{k}.child_frame_id"][0]
+        q = [arrays[f"/tf_static:transforms.{k}.transform.rotation.{c}"][0] for c in "xyzw"]
+        chain.append((parent, child, Rotation.from_quat(q)))  # scipy: scalar-last, as ROS
+    assert [(p, c) for p, c, _ in chain] == [("base_link", "base_link_frd"),
+                                             ("base_link_frd", "imu_link")]
+    frd_in_flu, imu_in_frd = chain[0][2], chain[1][2]
+    np.testing.assert_allclose(imu_in_frd.apply([0.0, 0.0, 9.8]), [0.0, 0.0, -9.8], atol=1e-12)
+    np.testing.assert_allclose(imu_in_frd.apply([0.0, 1.0, 0.0]), [0.0, -1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose((frd_in_flu * imu_in_frd).as_matrix(), np.eye(3), atol=1e-12)
 
 
 def test_truth_state_and_fix_match_the_decimated_truth(stock):
@@ -274,3 +282,37 @@ def test_imu_ros_at_a_lower_rate_holds_block_mean_rates(tmp_path):
     epoch_s = epoch_ns(synthetic.EPOCH_UTC) / 1e9
     centre = 0.5 * (imu.time_s[::10] - imu.dt_s[::10] + imu.time_s[9::10])
     np.testing.assert_allclose(stamps - epoch_s, centre, atol=1e-6)
+
+
+def test_foxglove_poses_are_the_body_flu_in_enu_at_the_fix(stock):
+    """/truth/pose read by the stock decoder against the /truth/state rows it was made of
+    (those of /truth/fix): the
+    position from WGS-84 radii at the fix with the second-order convergence of the parallel
+    (good to 0.1 % over the 6 km synthetic circle), the attitude as FLU in ENU: yaw = 90 deg
+    - heading, pitch = -pitch (nose up is a negative rotation about FLU's left y), roll
+    unchanged."""
+    _, _, arrays, _ = stock
+    flight, _, _, _ = stock
+    at_fixes = decimation_rows(arrays["/truth/state:time_s"], 1.0 / flight.truth_hz, FIX_HZ)
+    state = {k.split(":")[1]: v[at_fixes] for k, v in arrays.items()
+             if k.startswith("/truth/state:") and k != "/truth/state:log_time"}
+    lat0, lon0 = synthetic.FIX_LAT_RAD, synthetic.FIX_LON_RAD
+    a, e2 = 6378137.0, 6.69437999014e-3
+    w = 1.0 - e2 * np.sin(lat0) ** 2
+    r_north, r_east = a * (1.0 - e2) / w ** 1.5, a / np.sqrt(w)
+    h = state["altitude_m"]
+    east = np.radians(state["longitude_deg"] - np.degrees(lon0)) * (r_east + h) * np.cos(lat0)
+    north = np.radians(state["latitude_deg"] - np.degrees(lat0)) * (r_north + h)
+    north += east**2 * np.tan(lat0) / (2.0 * r_east)  # the parallel curves off the plane
+    pose = "/truth/pose:pose."
+    np.testing.assert_allclose(arrays[pose + "position.x"], east, rtol=1e-3, atol=0.5)
+    np.testing.assert_allclose(arrays[pose + "position.y"], north, rtol=1e-3, atol=0.5)
+    q = np.stack([arrays[pose + f"orientation.{c}"] for c in "xyzw"], axis=1)
+    yaw, pitch, roll = Rotation.from_quat(q).as_euler("ZYX", degrees=True).T
+    np.testing.assert_allclose(np.mod(yaw - (90.0 - state["heading_deg"]) + 180.0, 360.0),
+                               180.0, atol=1e-9)
+    np.testing.assert_allclose(pitch, -state["pitch_deg"], atol=1e-9)
+    np.testing.assert_allclose(roll, state["roll_deg"], atol=1e-9)
+    assert set(arrays["/truth/pose:frame_id"]) == set(arrays["/nav/pose:frame_id"]) == {"map"}
+    assert set(arrays["/tf:child_frame_id"]) == {"base_link"}
+    np.testing.assert_array_equal(arrays["/tf:translation.x"], arrays[pose + "position.x"])

@@ -383,3 +383,45 @@ def epoch_of(log) -> float:
     from imu_emulator.record import epoch_ns
 
     return epoch_ns(log.epoch_utc) * 1e-9
+
+
+def _layout_references(config: dict) -> tuple[set[str], set[tuple[str, str]]]:
+    """(topics, (topic, field) of message paths) that a Foxglove layout's panels name."""
+    topics, fields = set(), set()
+    for panel_id, panel in config["configById"].items():
+        kind = panel_id.split("!")[0]
+        if kind == "map":
+            topics |= set(panel["topicColors"]) | {panel["followTopic"]}
+        elif kind == "Plot":
+            for path in panel["paths"]:
+                topic, field = path["value"].rsplit(".", 1)
+                fields.add((topic, field))
+        elif kind == "3D":
+            topics |= set(panel["topics"])
+        elif kind == "RawMessages":
+            topics.add(panel["topicPath"])
+    return topics | {t for t, _ in fields}, fields
+
+
+def test_foxglove_layout_names_only_what_a_real_log_has(short_run):
+    """docs/foxglove_layout.json against a real run's log read with the stock decoders: each
+    topic is a channel, each plotted field a field of its message, the 3D panel follows a
+    frame the log's FrameTransforms define, and the map shows the three tracks."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    config = json.loads((ROOT / "docs" / "foxglove_layout.json").read_text())
+    topics, fields = _layout_references(config)
+    first: dict[str, object] = {}
+    with open(short_run / "short.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        channels = {c.topic for c in reader.get_summary().channels.values()}
+        for _, channel, _, decoded in reader.iter_decoded_messages(
+                topics=sorted({t for t, _ in fields} | {"/tf"})):
+            first.setdefault(channel.topic, decoded)
+    assert topics <= channels, topics - channels
+    for topic, field in fields:
+        assert field in {d.name for d in first[topic].DESCRIPTOR.fields}, (topic, field)
+    assert config["configById"]["3D!aircraft"]["followTf"] == first["/tf"].child_frame_id
+    assert set(config["configById"]["map!tracks"]["topicColors"]) == {
+        "/truth/fix", "/gps/fix", "/nav/fix"}

@@ -24,7 +24,7 @@ from .timebase import NS_PER_S
 from .tracks import FilterTrack, ImuTrack, double_fields
 
 _LOCATION_FIX_COVARIANCE_DIAGONAL_KNOWN = 2
-_TIMESTAMP_FIELD = 6  # foxglove.LocationFix.timestamp
+LOCATION_FIX_TIMESTAMP_FIELD = 6  # foxglove.LocationFix.timestamp
 _COLOR_FIELD = 8  # foxglove.LocationFix.color
 _INT32_MAX = 2**31 - 1
 
@@ -186,19 +186,69 @@ def _varint_field_piece(number: int, values: np.ndarray) -> tuple[np.ndarray, np
     return np.hstack([tags, data]), np.where(present, 1 + lengths, 0)
 
 
-def timestamp_piece(log_time_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """LocationFix field 6, a ``google.protobuf.Timestamp`` (seconds, nanos) of the log time."""
+def timestamp_piece(log_time_ns: np.ndarray, field: int = LOCATION_FIX_TIMESTAMP_FIELD
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """A ``google.protobuf.Timestamp`` (seconds, nanos) of the log time as field ``field``
+    (LocationFix's 6 by default)."""
     seconds = (log_time_ns // np.uint64(NS_PER_S)).astype(np.uint64)
     nanos = (log_time_ns % np.uint64(NS_PER_S)).astype(np.uint64)
     body, body_lengths = wire.ragged_concat([_varint_field_piece(1, seconds),
                                              _varint_field_piece(2, nanos)])
     n = len(log_time_ns)
-    head = np.broadcast_to(np.frombuffer(wire.tag(_TIMESTAMP_FIELD, wire.WIRE_LEN), np.uint8),
-                           (n, 1))
+    head = np.broadcast_to(np.frombuffer(wire.tag(field, wire.WIRE_LEN), np.uint8), (n, 1))
     # the body is at most 2 * 11 bytes, so its length is a one-byte varint
     return wire.ragged_concat([(head, np.ones(n, np.int64)),
                                (body_lengths.astype(np.uint8)[:, None], np.ones(n, np.int64)),
                                (body, body_lengths)])
+
+
+# ----------------------------------------------------------------------------- foxglove poses
+
+def _vector_fields(name: str, axes: str) -> list[wire.Segment]:
+    """foxglove.Vector3 (x, y, z) or Quaternion (x, y, z, w) with every double written: one
+    (n, len(axes)) data column ``name``."""
+    segments = []
+    for k, axis in enumerate(axes):
+        segments += [wire.const(f"_tag_{name}_{axis}", wire.tag(k + 1, wire.WIRE_I64)),
+                     wire.Segment(f"{name}_{axis}", "<f8")]
+    return segments
+
+
+def _nested(number: int, segments: list[wire.Segment]) -> list[wire.Segment]:
+    size = sum(np.dtype((s.dtype, s.shape)).itemsize for s in segments)
+    head = wire.tag(number, wire.WIRE_LEN) + wire.varint(size)
+    return [wire.const(f"_head_{segments[0].name}", head), *segments]
+
+
+def _string_field(number: int, text: str) -> wire.Segment:
+    return wire.const(f"_string_{number}", wire.length_delimited(number, text.encode()))
+
+
+@cache
+def pose_in_frame_layout(frame_id: str) -> wire.FixedLayout:
+    """The fixed part of a ``foxglove.PoseInFrame`` (frame_id, pose: position and
+    orientation); its ``timestamp`` (field 1) follows as :func:`timestamp_piece`."""
+    pose = (_nested(1, _vector_fields("position", "xyz"))
+            + _nested(2, _vector_fields("orientation", "xyzw")))
+    return wire.FixedLayout([_string_field(2, frame_id), *_nested(3, pose)])
+
+
+@cache
+def frame_transform_layout(parent_frame_id: str, child_frame_id: str) -> wire.FixedLayout:
+    """The fixed part of a ``foxglove.FrameTransform`` (parent, child, translation, rotation);
+    its ``timestamp`` (field 1) follows as :func:`timestamp_piece`."""
+    return wire.FixedLayout([_string_field(2, parent_frame_id), _string_field(3, child_frame_id),
+                             *_nested(4, _vector_fields("position", "xyz")),
+                             *_nested(5, _vector_fields("orientation", "xyzw"))])
+
+
+def pose_columns(position: np.ndarray, q_wxyz: np.ndarray) -> dict[str, np.ndarray]:
+    """Columns of the pose layouts from (n, 3) positions and (n, 4) scalar-first quaternions
+    (Foxglove's Quaternion is x, y, z, w)."""
+    columns = {f"position_{a}": position[:, k] for k, a in enumerate("xyz")}
+    columns.update({f"orientation_{a}": q_wxyz[:, k] for k, a in zip((1, 2, 3, 0), "xyzw",
+                                                                      strict=True)})
+    return columns
 
 
 def decode_location_fixes(payloads: Sequence[bytes]) -> dict[str, np.ndarray]:

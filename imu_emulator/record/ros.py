@@ -3,8 +3,9 @@
 REP 103 (ros.org/reps/rep-0103.html) takes body frames as FLU (x forward, y left, z up) and
 REP 145 (ros.org/reps/rep-0145.html) has an IMU driver publish in its own FLU ``imu_link``:
 at rest, level, the accelerometer reads +g on z. The emulator works in body FRD, so a vector
-goes to FLU by negating y and z, a rotation of pi about x; ``/tf_static`` states that rotation
-as the transform from ``base_link_frd`` (the emulator's body FRD) to ``imu_link``.
+goes to FLU by negating y and z, a rotation of pi about x; ``/tf_static`` states it as the
+transforms ``base_link`` (body FLU) -> ``base_link_frd`` (the emulator's body FRD) ->
+``imu_link``.
 
 Each ``sensor_msgs/msg/Imu`` is the mean rate and specific force over one or more IMU
 intervals, stamped at the centre of the time they cover. Its covariances are those of that
@@ -185,7 +186,9 @@ def tf_message(transforms: list[tuple[int, str, str, tuple, tuple]]) -> bytes:
 
 
 def static_transforms(stamp_ns: int) -> bytes:
-    """``/tf_static``: ``imu_link`` (FLU) in ``base_link_frd`` (the emulator's body FRD), a
-    rotation of pi about x at the same origin."""
-    return tf_message([(stamp_ns, BODY_FRD_FRAME_ID, IMU_FRAME_ID, (0.0, 0.0, 0.0),
-                        Q_XYZW_FRD_FLU)])
+    """``/tf_static``: ``base_link_frd`` (the emulator's body FRD) in ``base_link`` (body FLU,
+    REP 103) and ``imu_link`` (FLU, REP 145) in ``base_link_frd``: each a rotation of pi
+    about x at the same origin."""
+    zero = (0.0, 0.0, 0.0)
+    return tf_message([(stamp_ns, BODY_FLU_FRAME_ID, BODY_FRD_FRAME_ID, zero, Q_XYZW_FRD_FLU),
+                       (stamp_ns, BODY_FRD_FRAME_ID, IMU_FRAME_ID, zero, Q_XYZW_FRD_FLU)])

@@ -136,7 +136,7 @@ def flight(duration_s: float, *, seed: int = 0, extra_names: tuple[str, ...] = (
 
 
 def write_log(path: str | Path, f: Flight, *, seed: int = 0, **writer_options) -> None:
-    """Write a flight's log the way a run does: truth and events, IMU, GPS, nav."""
+    """Write a flight's log the way a run does: truth and events, IMU, GPS, nav, poses."""
     with LogWriter(path, scenario_toml=f'name = "synthetic"\nseed = {seed}\n', seed=seed,
                    epoch_utc=EPOCH_UTC, versions=package_versions(), **writer_options) as log:
         log.write_truth(f.truth, truth_hz=f.truth_hz)
@@ -145,3 +145,5 @@ def write_log(path: str | Path, f: Flight, *, seed: int = 0, **writer_options) -
         log.write_gps(f.gps)
         log.write_nav(f.nav, f.truth, fix_lat_rad=FIX_LAT_RAD, fix_lon_rad=FIX_LON_RAD,
                       inbound_course_rad=f.inbound_course_rad)
+        log.write_poses(f.truth, f.nav, truth_hz=f.truth_hz, fix_lat_rad=FIX_LAT_RAD,
+                        fix_lon_rad=FIX_LON_RAD)

@@ -10,7 +10,10 @@ Channels (the log contract of issues 2 and 5)::
     /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, FLU
                                              frame imu_link, REP 145; :mod:`.ros`), every
                                              sample or block means (imu_ros_hz)
-    /tf_static      tf2_msgs/msg/TFMessage   imu_link in the body frame base_link_frd
+    /tf_static      tf2_msgs/msg/TFMessage   base_link (FLU) -> base_link_frd -> imu_link
+    /truth/pose     foxglove.PoseInFrame     truth body FLU pose in ``map``, ENU at the fix,
+    /nav/pose       foxglove.PoseInFrame     and nav's, at record.fix_hz (:meth:`write_poses`)
+    /tf             foxglove.FrameTransform  truth base_link in map (what 3D panels follow)
     /gps/fix        foxglove.LocationFix     fixes that reach the filter
     /nav/state      imu_emulator.NavState    navigation output
     /nav/fix        foxglove.LocationFix     nav at record.fix_hz, with the filter's covariance
@@ -33,12 +36,15 @@ from pathlib import Path
 from types import TracebackType
 
 import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
 from ..errors import LogError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
 from ..imu.model import ImuModel
 from ..imu.samples import ImuSamples
+from ..local_frame import LocalFrame, pose_enu_flu
 from ..nav.solution import NavSolution
 from ..rotations import quat_to_euler_stack
 from ..units import RAD_TO_DEG
@@ -49,6 +55,7 @@ from .timebase import epoch_ns, log_time_ns
 from .tracks import ErrorTrack
 
 LOG_LEVEL_INFO, LOG_LEVEL_ERROR = 2, 4  # foxglove.Log.Level
+MAP_FRAME_ID = "map"  # ENU at the holding fix (REP 103/105 local frame)
 _RGBA = {"/truth/fix": (0.1, 0.7, 0.2, 1.0), "/gps/fix": (1.0, 0.55, 0.0, 1.0),
          "/nav/fix": (0.15, 0.35, 0.95, 1.0)}
 _MESSAGE_RECORD = struct.Struct("<BQHIQQ")
@@ -68,6 +75,9 @@ def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     if imu_ros:
         plan += [("/imu/ros", schemas.ros2_imu_schema()),
                  ("/tf_static", schemas.ros2_tf_schema())]
+    pose = schemas.foxglove_schema(PoseInFrame)
+    plan += [("/truth/pose", pose), ("/nav/pose", pose),
+             ("/tf", schemas.foxglove_schema(FrameTransform))]
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
              ("/nav/error", schemas.project_schema("NavError")),
              ("/nav/filter", schemas.project_schema("NavFilter")),
@@ -270,6 +280,33 @@ class LogWriter:
                     t_innovation)
         return error
 
+    def write_poses(self, truth: Truth, nav: NavSolution, *, truth_hz: float,
+                    fix_lat_rad: float, fix_lon_rad: float) -> None:
+        """``/truth/pose``, ``/nav/pose`` and ``/tf``: the body FLU of the truth and of nav in
+        ``map``, the ENU frame at the fix with its origin at the median truth height
+        (:mod:`imu_emulator.local_frame`), at the rows of ``/truth/fix`` and ``/nav/fix``
+        (fix_hz: at 10 Hz they would add 9.5 MB per flight hour, measured)."""
+        rows = decimation_rows(truth.time_s, truth.dt_s, truth_hz)
+        rows = rows[self._fix_rows(truth.time_s[rows])]  # the /truth/fix rows
+        k = self._fix_rows(np.asarray(nav.time_s, np.float64))
+        frame = LocalFrame(fix_lat_rad, fix_lon_rad, float(np.median(truth.alt_m)))
+        for topic, t, columns in (
+                ("/truth/pose", truth.time_s[rows], state_columns(
+                    truth.time_s[rows], truth.lat_rad[rows], truth.lon_rad[rows],
+                    truth.alt_m[rows], truth.v_n[rows], truth.q_nb[rows])),
+                ("/nav/pose", nav.time_s[k], state_columns(nav.time_s[k], nav.lat_rad[k],
+                                                           nav.lon_rad[k], nav.alt_m[k],
+                                                           nav.v_n[k], nav.q_nb[k]))):
+            position, q, _ = pose_enu_flu(frame, columns["latitude_deg"],
+                                          columns["longitude_deg"], columns["altitude_m"],
+                                          columns["roll_deg"], columns["pitch_deg"],
+                                          columns["heading_deg"])
+            pose = payloads.pose_columns(position, q)
+            self._stamped(topic, payloads.pose_in_frame_layout(MAP_FRAME_ID), pose, t, 1)
+            if topic == "/truth/pose":  # one batch: a second over the same span would overlap
+                self._stamped("/tf", payloads.frame_transform_layout(
+                    MAP_FRAME_ID, ros.BODY_FLU_FRAME_ID), pose, t, 1)
+
     def write_error(self, reason: str, *, time_s: float | None = None) -> None:
         """An ``error:<reason>`` event at ``time_s`` (default: the latest time written)."""
         text = "error:" + " ".join(str(reason).split())
@@ -330,10 +367,7 @@ class LogWriter:
 
     def _location_fixes(self, topic: str, columns: dict, sigma_ned_m: np.ndarray | None,
                         time_s: np.ndarray) -> None:
-        if len(time_s) == 0:
-            return
-        channel_id, lt, sequence = self._start(topic, time_s)
-        n = len(lt)
+        n = len(time_s)
         fix = {"latitude": columns["latitude_deg"], "longitude": columns["longitude_deg"],
                "altitude": columns["altitude_m"]}
         if sigma_ned_m is not None:  # Foxglove: row-major East-North-Up, m^2
@@ -342,12 +376,21 @@ class LogWriter:
             covariance[:, [0, 4, 8]] = variance[:, [1, 0, 2]]
             fix["position_covariance"] = covariance
         layout = payloads.location_fix_layout(sigma_ned_m is not None, _RGBA[topic])
-        tail, tail_lengths = payloads.timestamp_piece(lt)
+        self._stamped(topic, layout, fix, time_s, payloads.LOCATION_FIX_TIMESTAMP_FIELD)
+
+    def _stamped(self, topic: str, layout: wire.FixedLayout, columns: dict,
+                 time_s: np.ndarray, timestamp_field: int) -> None:
+        """Fixed-width protobuf messages followed by their log time as a Timestamp field."""
+        if len(time_s) == 0:
+            return
+        channel_id, lt, sequence = self._start(topic, time_s)
+        n = len(lt)
+        tail, tail_lengths = payloads.timestamp_piece(lt, timestamp_field)
         header = wire.message_header(channel_id, None).pack(n, {
             "record_length": wire.MESSAGE_HEADER_BYTES + layout.itemsize + tail_lengths,
             "sequence": sequence, "log_time": lt, "publish_time": lt})
         data, sizes = wire.ragged_concat([wire.fixed_piece(header),
-                                          wire.fixed_piece(layout.pack(n, fix)),
+                                          wire.fixed_piece(layout.pack(n, columns)),
                                           (tail, tail_lengths)])
         self._commit(topic, wire.ragged_bytes(data, sizes), sizes, lt)
 
