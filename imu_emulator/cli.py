@@ -59,6 +59,7 @@ def _add_monte_carlo_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dask", metavar="ADDRESS",
                    help="run the batches on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--out", default="runs", help="output folder (default: runs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def _add_runs_options(p: argparse.ArgumentParser, runs_default: str) -> None:
@@ -156,7 +157,8 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from imu_emulator.montecarlo import montecarlo_command
 
     return montecarlo_command(args.scenario, runs=args.runs, dask=args.dask,
-                              overrides=args.set, out_dir=args.out, navigator=args.navigator)
+                              overrides=args.set, out_dir=args.out, navigator=args.navigator,
+                              quiet=args.quiet)
 
 
 def _cmd_spec(args: argparse.Namespace) -> int:
@@ -164,13 +166,13 @@ def _cmd_spec(args: argparse.Namespace) -> int:
 
     return spec_command(args.scenario, hal_m=args.hal, risk=args.risk, runs=args.runs,
                         dask=args.dask, overrides=args.set, out_dir=args.out,
-                        navigator=args.navigator)
+                        navigator=args.navigator, quiet=args.quiet)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from imu_emulator.montecarlo import sweep_command
 
-    return sweep_command(args.grid, dask=args.dask, out_dir=args.out)
+    return sweep_command(args.grid, dask=args.dask, out_dir=args.out, quiet=args.quiet)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:

@@ -22,6 +22,7 @@ from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
 from imu_emulator.nav.navigator import initial_state, navigate
 from imu_emulator.nav.solution import NavSolution
+from imu_emulator.progress import Stage, shown
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
 from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
@@ -58,21 +59,6 @@ class _Clock:
         return now
 
 
-def _progress_bar(enabled: bool):
-    """A tqdm bar over simulated seconds on a terminal; nothing when stderr is not one."""
-    if not (enabled and sys.stderr.isatty()):
-        return None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(total=1, unit="sim s", file=sys.stderr, leave=False, mininterval=0.2)
-
-    def update(sim_s: float, total_s: float) -> None:
-        bar.total = round(max(total_s, sim_s))
-        bar.update(round(sim_s) - bar.n)
-
-    return update, bar.close
-
-
 def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResult:
     """Run every stage of a validated scenario, writing the log as they finish.
 
@@ -101,12 +87,9 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResul
 
 def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
                 progress: bool) -> None:
-    update, close_bar = _progress_bar(progress)
     t = time.perf_counter()
-    try:
-        result.flight = flight = fly(s, progress=update)
-    finally:
-        close_bar()
+    with Stage("flight", "sim s", show=progress and shown()) as flight_bar:
+        result.flight = flight = fly(s, progress=flight_bar)
     t = clock.lap("jsbsim_s", t)
     if flight.error is None:  # the outage plan, bound to the flight's events
         result.gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))

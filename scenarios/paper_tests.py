@@ -33,6 +33,7 @@ from analysis.containment import HAL_NPA_M
 from analysis.report import write_comparison
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import ImuEmulatorError
+from imu_emulator.progress import Stage, shown
 from imu_emulator.run import execute
 from imu_emulator.units import MPS_TO_KT
 
@@ -153,12 +154,12 @@ def write_tables(rows: Sequence[dict], out_dir: Path) -> tuple[Path, Path]:
 
 
 def run_one(name: str, out_dir: Path, overrides: list[str],
-            reports: bool) -> tuple[dict, Comparison | None]:
+            reports: bool, progress: bool = False) -> tuple[dict, Comparison | None]:
     """Fly one scenario of the set, read its log back and compare it; its row and the
     comparison (None if the flight ended early)."""
     s = scenario_io.load(HERE / f"{name}.toml", overrides)
     mcap = out_dir / f"{name}.mcap"
-    result = execute(s, mcap)
+    result = execute(s, mcap, progress=progress)
     if result.error is not None:
         return failed_row(name, f"flight ended early: {result.error}"), None
     c = compare(load_log(mcap))
@@ -179,6 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "fig3.png and paper_comparison.md")
     parser.add_argument("--no-reports", action="store_true",
                         help="skip the per-scenario report folders")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
     names = args.only or list(PAPER_SET)
     if args.docs and "default" not in names:
@@ -186,16 +188,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for name in names:
+    cases = Stage("cases", "case", show=shown(args.quiet))
+    for k, name in enumerate(names):
+        cases(k, len(names))
         start = time.perf_counter()
         try:
-            r, c = run_one(name, out, args.set, not args.no_reports)
+            r, c = run_one(name, out, args.set, not args.no_reports, shown(args.quiet))
         except ImuEmulatorError as exc:
             r, c = failed_row(name, str(exc)), None
         rows.append(r)
-        print(f"{name}: {r['verdict']} ({time.perf_counter() - start:.0f} s)", flush=True)
+        cases.write(f"{name}: {r['verdict']} ({time.perf_counter() - start:.0f} s)")
         if args.docs and name == "default" and c is not None:
             write_comparison(c, args.docs, markdown_name="paper_comparison.md")
+    cases.close()
     md, csv_path = write_tables(rows, out)
     print(md.read_text())
     print(f"tables: {md}, {csv_path}")

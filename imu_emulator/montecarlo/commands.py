@@ -29,19 +29,8 @@ from imu_emulator.montecarlo.population import (
     population_from_config,
 )
 from imu_emulator.montecarlo.spec import invert_spec, spec_text
+from imu_emulator.progress import Stage, shown
 from imu_emulator.scenario import Scenario
-
-
-def _progress(label: str):
-    """A one-line progress printer on a terminal's stderr, else None."""
-    if not sys.stderr.isatty():
-        return None
-
-    def show(done: int, total: int) -> None:
-        print(f"\r{label}: {done}/{total}", end="\n" if done == total else "", file=sys.stderr,
-              flush=True)
-
-    return show
 
 
 def _load(path: str, overrides: Sequence[str], navigator: str | None
@@ -54,8 +43,9 @@ def _load(path: str, overrides: Sequence[str], navigator: str | None
     return s, population
 
 
-def _fly(s: Scenario) -> Flight | None:
-    flight = fly(s)
+def _fly(s: Scenario, quiet: bool) -> Flight | None:
+    with Stage("flight", "sim s", show=shown(quiet)) as bar:
+        flight = fly(s, progress=bar)
     if flight.error is not None:
         print(f"flight ended early: {flight.error}; no Monte Carlo over a partial flight",
               file=sys.stderr)
@@ -70,8 +60,8 @@ def _check_runs(runs: int | None, key: str) -> None:
 
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
                        overrides: Sequence[str] = (), out_dir: str = "runs",
-                       navigator: str | None = None) -> int:
-    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local]``.
+                       navigator: str | None = None, quiet: bool = False) -> int:
+    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local] [--quiet]``.
 
     Parameters
     ----------
@@ -81,15 +71,16 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
     overrides : ``--set key=value`` strings.
     out_dir : output folder.
     navigator : None = ``montecarlo.navigator``; ``"filter"`` or ``"free_inertial"``.
+    quiet : no progress bars (there are none either when stderr is not a terminal).
     """
     _check_runs(runs, "--runs")
     s, population = _load(path, overrides, navigator)
-    flight = _fly(s)
+    flight = _fly(s, quiet)
     if flight is None:
         return 1
-    result = study.monte_carlo(prepare(s, flight, population), population,
-                               runs or s.montecarlo.runs, dask=dask,
-                               on_batch=_progress("runs"))
+    with Stage("runs", "run", show=shown(quiet)) as bar:
+        result = study.monte_carlo(prepare(s, flight, population), population,
+                                   runs or s.montecarlo.runs, dask=dask, on_batch=bar)
     doc = study.report(result, s.containment.hal_m)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -103,7 +94,8 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
 
 def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                  runs: int | None = None, dask: str | None = None, overrides: Sequence[str] = (),
-                 out_dir: str = "runs", navigator: str | None = None) -> int:
+                 out_dir: str = "runs", navigator: str | None = None,
+                 quiet: bool = False) -> int:
     """``imu-emulator spec SCENARIO --hal 556 --risk 1e-3 [--runs N] [--dask ADDRESS|local]``.
 
     Parameters
@@ -115,11 +107,11 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
     _check_runs(runs, "--runs")
     s, _ = _load(path, overrides, navigator)
     hal = s.containment.hal_m if hal_m is None else hal_m
-    flight = _fly(s)
+    flight = _fly(s, quiet)
     if flight is None:
         return 1
-    r = invert_spec(s, flight, hal_m=hal, risk=risk, runs=runs, dask=dask,
-                    on_batch=_progress("runs"))
+    with Stage("runs", "run", show=shown(quiet)) as bar:
+        r = invert_spec(s, flight, hal_m=hal, risk=risk, runs=runs, dask=dask, on_batch=bar)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     doc = {"scenario": s.name, "hal_m": hal, "risk": risk, "confidence": r.confidence,
@@ -143,13 +135,12 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
     return 0
 
 
-def sweep_command(path: str, *, dask: str | None = None, out_dir: str = "runs") -> int:
-    """``imu-emulator sweep GRID.toml [--dask ADDRESS|local]``: one table out."""
-    def show(done: int, total: int, row: dict) -> None:
-        print(f"cell {done}/{total} done: {row.get('p_exceed', row['error'])}",
-              file=sys.stderr)
-
-    rows = sweep.run_sweep(path, dask=dask, on_cell=show if sys.stderr.isatty() else None)
+def sweep_command(path: str, *, dask: str | None = None, out_dir: str = "runs",
+                  quiet: bool = False) -> int:
+    """``imu-emulator sweep GRID.toml [--dask ADDRESS|local] [--quiet]``: one table out."""
+    with (Stage("cells", "cell", show=shown(quiet)) as cells,
+          Stage("flight", "sim s", show=shown(quiet)) as flight):
+        rows = sweep.run_sweep(path, dask=dask, on_cell=cells, on_flight=flight)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = out / f"{Path(path).stem}.sweep.parquet"

@@ -131,7 +131,8 @@ def _row(cell: Cell, flight: Flight, runs: int, dask) -> dict:
 
 
 def run_sweep(path: str | Path, *, dask=None,
-              on_cell: Callable[[int, int, dict], None] | None = None) -> list[dict]:
+              on_cell: Callable[[int, int, dict], None] | None = None,
+              on_flight: Callable[[float, float], None] | None = None) -> list[dict]:
     """One table row per cell (its axis values, P(max > HAL) with its interval, percentiles).
 
     Parameters
@@ -139,6 +140,7 @@ def run_sweep(path: str | Path, *, dask=None,
     path : the grid file.
     dask : as :func:`imu_emulator.montecarlo.study.monte_carlo`.
     on_cell : called with (cells done, cells, row) after each cell.
+    on_flight : each flight's progress callback (see :func:`imu_emulator.flight.fly`).
     """
     cells, runs = load_grid(path)
     flights: dict[str, Flight] = {}
@@ -146,7 +148,7 @@ def run_sweep(path: str | Path, *, dask=None,
     for i, cell in enumerate(cells):
         key = flight_key(cell.scenario)
         if key not in flights:
-            flights[key] = fly(cell.scenario)
+            flights[key] = fly(cell.scenario, progress=on_flight)
         rows.append(_row(cell, flights[key], runs, dask))
         if on_cell is not None:
             on_cell(i + 1, len(cells), rows[-1])
