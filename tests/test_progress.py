@@ -12,31 +12,15 @@ import termios
 from pathlib import Path
 
 import pytest
+from test_montecarlo_commands import SHORT as MONTE_CARLO_SHORT
 
 from imu_emulator.progress import Stage
 
 COMMAND = str(Path(sys.executable).parent / "imu-emulator")
-SHORT = """\
-name = "short"
-seed = 2
-[hold]
-cycles = 1
-[approach]
-minutes_to_fix = 0.5
-[imu]
-preset = "perfect"
-rate_hz = 20.0
-[nav]
-output_hz = 1.0
-[containment]
-hal_m = 40.0
-[montecarlo]
-navigator = "free_inertial"
-batch_memory_mb = 16.0  # several batches: the runs bar moves
-[montecarlo.population.gyro.misalignment]
-dist = "normal"
-sigma = 1e-4
-"""
+# the Monte Carlo tests' short case, at 20 Hz and in several batches, so the runs bar moves
+SHORT = (MONTE_CARLO_SHORT.replace("rate_hz = 5.0", "rate_hz = 20.0")
+         .replace('navigator = "free_inertial"',
+                  'navigator = "free_inertial"\nbatch_memory_mb = 16.0'))
 
 
 def _in_pty(argv: list[str], cwd: Path) -> str:
