@@ -5,7 +5,7 @@ STAMP  := $(VENV)/.installed
 SCENARIO ?= scenarios/default.toml
 OUT    ?= runs
 
-.PHONY: run test test-slow test-browser bench lint install clean
+.PHONY: run test test-slow test-browser bench lint install clean figures
 
 install: $(STAMP)
 
@@ -32,6 +32,10 @@ test-browser: $(STAMP)
 
 bench: $(STAMP)
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+
+# the README's figures from the default scenario (needs chromium: apt-get install -y chromium)
+figures: $(STAMP)
+	$(PY) scenarios/readme_figures.py --quiet
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -28,6 +28,7 @@ from imu_emulator.errors import ImuEmulatorError, LogError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.gnss import GnssFixes
 from imu_emulator.nav.solution import NavSolution
+from imu_emulator.playback.screenshot import free_ports
 from imu_emulator.record.reader import load
 from imu_emulator.record.writer import LogWriter
 from imu_emulator.rotations import euler_to_quat_stack, quat_to_dcm_stack
@@ -452,18 +453,6 @@ def test_replay_without_display_saves_and_says_how_to_open(flight, tmp_path, mon
     store = rr.chunk.RrdReader(out).stream().collect()
     _, values = _column(_table(store, "/nav/error/hal"), "/nav/error/hal", "Scalars:scalars")
     assert values[0][0] == 1852.0  # the HAL the run was judged against, from summary.json
-
-
-def free_ports(n: int) -> list[int]:
-    """``n`` TCP ports free on 127.0.0.1 now (held open together, so they differ)."""
-    probes = [socket.socket() for _ in range(n)]
-    try:
-        for probe in probes:
-            probe.bind(("127.0.0.1", 0))
-        return [probe.getsockname()[1] for probe in probes]
-    finally:
-        for probe in probes:
-            probe.close()
 
 
 def _listening_addresses(port: int) -> set[str]:

@@ -6,13 +6,33 @@ bounds; GPS availability, bank and heading; the filter's bias estimates beside t
 Every plot spans the whole flight; the side panels start collapsed.
 """
 
+import numpy as np
 import rerun.blueprint as rrb
 
 from .recording import FLIGHT_TIME, HAL_NPA_M
 
+EARTH_M_PER_PIXEL_AT_ZOOM_0 = 156543.03
+"""Web Mercator ground resolution at the equator, zoom 0, 256 px tiles (OpenStreetMap wiki,
+"Zoom levels"): ``156543.03 cos(lat) / 2^z`` m per pixel."""
+MAP_PANEL_PIXELS = 500.0  # the map panel's smaller side on a 1600 x 1000 first screen
 
-def default_blueprint(*, hal_m: float = HAL_NPA_M) -> rrb.Blueprint:
-    """The replay layout (module docstring); ``hal_m`` names the HAL in the error plot's title."""
+
+def map_zoom(lat_deg: np.ndarray, lon_deg: np.ndarray, *, pixels: float = MAP_PANEL_PIXELS,
+             margin: float = 1.2) -> float:
+    """The Web Mercator zoom at which the tracks' extent (times ``margin``) fits ``pixels``.
+
+    The map view's own default leaves the tracks off screen (a blank map panel in the web
+    viewer), so the blueprint sets the zoom."""
+    lat = np.radians(np.asarray(lat_deg, np.float64))
+    north_m = (lat.max() - lat.min()) * 6.371e6
+    east_m = np.radians(np.ptp(lon_deg)) * 6.371e6 * np.cos(lat.mean())
+    extent_m = margin * max(north_m, east_m, 100.0)
+    return float(np.log2(EARTH_M_PER_PIXEL_AT_ZOOM_0 * np.cos(lat.mean()) * pixels / extent_m))
+
+
+def default_blueprint(*, hal_m: float = HAL_NPA_M, zoom: float | None = None) -> rrb.Blueprint:
+    """The replay layout (module docstring); ``hal_m`` names the HAL in the error plot's title,
+    ``zoom`` is the map's (:func:`map_zoom`; None leaves the viewer's default)."""
     whole_flight = rrb.TimeAxis(view_range=rrb.TimeRange(  # every plot shows the whole flight
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
 
@@ -21,7 +41,7 @@ def default_blueprint(*, hal_m: float = HAL_NPA_M) -> rrb.Blueprint:
                                   plot_legend=rrb.Corner2D.LeftTop, axis_x=whole_flight)
 
     left = rrb.Vertical(
-        rrb.MapView(origin="/map", name="Track: truth, nav, GPS fixes, racetrack"),
+        rrb.MapView(origin="/map", name="Track: truth, nav, GPS fixes, racetrack", zoom=zoom),
         rrb.Spatial3DView(origin="/world", name="Local ENU at the fix"),
         row_shares=[3, 2])
     right = rrb.Vertical(

@@ -21,7 +21,7 @@ import numpy as np
 from imu_emulator.errors import ImuEmulatorError
 from imu_emulator.record.reader import Log, PartialLogError, load
 
-from .blueprint import default_blueprint
+from .blueprint import default_blueprint, map_zoom
 from .recording import HAL_NPA_M, build_recording
 
 
@@ -31,9 +31,16 @@ def save_rrd(log: Log, path: str | Path, *, reference_ne_m: np.ndarray | None = 
     its default blueprint to an ``.rrd`` file; returns the path."""
     path = Path(path)
     rec = build_recording(log, reference_ne_m=reference_ne_m, hal_m=hal_m, source=source)
-    rec.save(path, default_blueprint=default_blueprint(hal_m=hal_m))
+    rec.save(path, default_blueprint=default_blueprint(hal_m=hal_m, zoom=log_map_zoom(log)))
     rec.disconnect()  # flushes the buffered data and writes the footer
     return path
+
+
+def log_map_zoom(log: Log) -> float | None:
+    """The map zoom that frames the log's truth and nav tracks (None without any)."""
+    lat = np.r_[log.truth_state.latitude_deg, log.nav.latitude_deg]
+    lon = np.r_[log.truth_state.longitude_deg, log.nav.longitude_deg]
+    return map_zoom(lat, lon) if len(lat) else None
 
 
 WEB_HOST = "127.0.0.1"
@@ -180,7 +187,7 @@ def replay(log_path: str | Path, *, save: str | Path | None = None, web: bool = 
         return path
     if rerun_binary() is not None and native_viewer_can_render():
         rec = build_recording(log, **options)
-        rec.spawn(default_blueprint=default_blueprint(hal_m=hal))
+        rec.spawn(default_blueprint=default_blueprint(hal_m=hal, zoom=log_map_zoom(log)))
         rec.flush()
         return None
     path = save_rrd(log, log_path.with_suffix(".rrd"), **options)

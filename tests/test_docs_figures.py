@@ -1,0 +1,31 @@
+"""The README's figures are not older than what they show: docs/figures.json holds the SHA-256
+of each figure's inputs (the default scenario and the code that draws it) when ``make figures``
+made it; any input changed since makes the figure stale."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("readme_figures",
+                                               ROOT / "scenarios" / "readme_figures.py")
+figures = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(figures)
+
+
+@pytest.mark.parametrize("figure", sorted(figures.FIGURE_INPUTS))
+def test_figure_is_newer_than_what_it_shows(figure):
+    manifest = json.loads(figures.MANIFEST.read_text())
+    assert (ROOT / figure).is_file()
+    recorded, now = manifest.get(figure, {}), figures.input_hashes(figure)
+    changed = sorted(path for path in now if recorded.get(path) != now[path])
+    assert not changed, f"{figure} is older than {', '.join(changed)}: run `make figures`"
+
+
+def test_the_readme_shows_the_regenerated_figures():
+    readme = (ROOT / "README.md").read_text()
+    assert "make figures" in readme
+    for figure in ("docs/replay.png", "docs/fig3.png"):
+        assert f"({figure})" in readme, figure
