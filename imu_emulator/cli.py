@@ -60,6 +60,7 @@ def _add_monte_carlo_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dask", metavar="ADDRESS",
                    help="run the batches on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--out", default="runs", help="output folder (default: runs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def _add_runs_options(p: argparse.ArgumentParser, runs_default: str) -> None:
@@ -109,6 +110,16 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+def _add_export(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export", help="a log in another tool's format")
+    formats = p.add_subparsers(dest="format", required=True)
+    ros2 = formats.add_parser("ros2", help="a ros2-profile MCAP of standard ROS 2 messages "
+                              "(sensor_msgs, nav_msgs, tf2_msgs; FLU/ENU frames)")
+    ros2.add_argument("log", help="MCAP log")
+    ros2.add_argument("out", help="the ROS 2 bag to write (.mcap)")
+    ros2.set_defaults(func=_cmd_export)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="imu-emulator",
@@ -116,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in (_add_run, _add_info, _add_replay, _add_report, _add_montecarlo, _add_spec,
-                _add_sweep):
+                _add_sweep, _add_export):
         add(sub)
     return parser
 
@@ -160,7 +171,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 
     return montecarlo_command(args.scenario, runs=args.runs, dask=args.dask,
                               overrides=args.set, out_dir=args.out, navigator=args.navigator,
-                              engine=args.engine)
+                              engine=args.engine, quiet=args.quiet)
 
 
 def _cmd_spec(args: argparse.Namespace) -> int:
@@ -169,13 +180,22 @@ def _cmd_spec(args: argparse.Namespace) -> int:
     return spec_command(args.scenario, hal_m=args.hal, risk=args.risk, runs=args.runs,
                         dask=args.dask, overrides=args.set, out_dir=args.out,
                         navigator=args.navigator, engine=args.engine,
-                        directions=args.directions, confirm_units=args.confirm_units)
+                        directions=args.directions, confirm_units=args.confirm_units,
+                        quiet=args.quiet)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from imu_emulator.montecarlo import sweep_command
 
-    return sweep_command(args.grid, dask=args.dask, out_dir=args.out)
+    return sweep_command(args.grid, dask=args.dask, out_dir=args.out, quiet=args.quiet)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from imu_emulator.ros2_export import export_ros2
+
+    counts = export_ros2(args.log, args.out)
+    print(f"{args.out}: {sum(counts.values())} messages on {len(counts)} topics")
+    return 0
 
 
 def check_paths(args: argparse.Namespace) -> None:

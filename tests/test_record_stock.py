@@ -43,6 +43,9 @@ def flatten(prefix, value, out):
     elif hasattr(value, "__slots__"):  # ROS 2 dynamic message
         for name in value.__slots__:
             flatten(prefix + name + ".", getattr(value, name), out)
+    elif isinstance(value, list) and value and hasattr(value[0], "__slots__"):
+        for k, item in enumerate(value):  # a sequence of ROS 2 messages (TFMessage)
+            flatten(f"{prefix}{k}.", item, out)
     elif isinstance(value, (list, tuple)) or type(value).__name__.startswith("Repeated"):
         out[prefix[:-1]].append(list(value))
     else:
@@ -66,7 +69,7 @@ for topic, fields in columns.items():
     for name, values in fields.items():
         if isinstance(values[0], list) and len({len(v) for v in values}) > 1:
             arrays[topic + ":" + name] = np.concatenate([np.array(v) for v in values])
-        elif isinstance(values[0], (int, float, bool, list)):
+        elif isinstance(values[0], (int, float, bool, list, str)):
             arrays[topic + ":" + name] = np.array(values)
     arrays[topic + ":log_time"] = np.array(log_times[topic], np.uint64)
 texts = {t: columns[t]["message"] for t in columns if "message" in columns[t]}
@@ -111,11 +114,12 @@ def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
     flight, _, _, summary = stock
     fixes = int(DURATION_S * FIX_HZ)
     expected = {"/truth/state": 1500, "/truth/fix": fixes, "/imu": -(-15000 // IMU_BLOCK),
-                "/imu/ros": len(flight.imu), "/gps/fix": len(flight.gps.time_s),
+                "/imu/ros": len(flight.imu), "/tf_static": 1, "/gps/fix": len(flight.gps.time_s),
                 "/nav/state": len(flight.nav), "/nav/fix": fixes,
                 "/nav/error": len(flight.nav), "/nav/filter": len(flight.nav),
                 "/nav/innovation": len(flight.nav.innovation_time_s),
-                "/events": len(flight.events) + 2}
+                "/events": len(flight.events) + 2, "/truth/pose": fixes,
+                "/nav/pose": fixes, "/tf": fixes}
     assert summary["iter_counts"] == expected
     assert summary["stat_counts"] == expected
     assert set(summary["topics"]) == set(expected)
@@ -137,17 +141,40 @@ def test_imu_channels_hold_every_sample_bit_for_bit(stock):
     for k, axis in enumerate("xyz"):
         np.testing.assert_array_equal(arrays[f"/imu:delta_theta_{axis}_rad"], imu.dtheta_b[:, k])
         np.testing.assert_array_equal(arrays[f"/imu:delta_v_{axis}_mps"], imu.dv_b[:, k])
+        flu = (1.0, -1.0, -1.0)[k]  # REP 103: FRD x, y, z are FLU x, -y, -z
         np.testing.assert_array_equal(arrays[f"/imu/ros:angular_velocity.{axis}"],
-                                      imu.dtheta_b[:, k] / imu.dt_s)
+                                      flu * imu.dtheta_b[:, k] / imu.dt_s)
         np.testing.assert_array_equal(arrays[f"/imu/ros:linear_acceleration.{axis}"],
-                                      imu.dv_b[:, k] / imu.dt_s)
+                                      flu * imu.dv_b[:, k] / imu.dt_s)
     log_time = log_time_ns(time_s=imu.time_s, epoch_ns=epoch_ns(synthetic.EPOCH_UTC))
     block_ends = np.minimum(np.arange(IMU_BLOCK, len(imu) + IMU_BLOCK, IMU_BLOCK), len(imu)) - 1
     np.testing.assert_array_equal(arrays["/imu:log_time"], log_time[block_ends])
     stamp = (arrays["/imu/ros:header.stamp.sec"].astype(np.uint64) * np.uint64(10**9)
              + arrays["/imu/ros:header.stamp.nanosec"].astype(np.uint64))
-    np.testing.assert_array_equal(stamp, log_time)
+    centre = log_time_ns(time_s=imu.time_s - 0.5 * imu.dt_s,
+                         epoch_ns=epoch_ns(synthetic.EPOCH_UTC))  # each interval's middle
+    np.testing.assert_array_equal(stamp, centre)
+    np.testing.assert_array_equal(arrays["/imu/ros:log_time"], log_time)
+    assert set(arrays["/imu/ros:header.frame_id"]) == {"imu_link"}
     assert (arrays["/imu/ros:orientation_covariance"][:, 0] == -1.0).all()
+
+
+def test_tf_static_chains_body_flu_body_frd_and_the_flu_imu_link(stock):
+    """REP 103/145: base_link (FLU) -> base_link_frd (the emulator's body) -> imu_link (FLU),
+    each pi about x, so imu_link is base_link: level, +g up reads +g on the IMU's z."""
+    _, _, arrays, _ = stock
+    chain = []
+    for k in range(2):
+        parent = arrays[f"/tf_static:transforms.{k}.header.frame_id"][0]
+        child = arrays[f"/tf_static:transforms.{k}.child_frame_id"][0]
+        q = [arrays[f"/tf_static:transforms.{k}.transform.rotation.{c}"][0] for c in "xyzw"]
+        chain.append((parent, child, Rotation.from_quat(q)))  # scipy: scalar-last, as ROS
+    assert [(p, c) for p, c, _ in chain] == [("base_link", "base_link_frd"),
+                                             ("base_link_frd", "imu_link")]
+    frd_in_flu, imu_in_frd = chain[0][2], chain[1][2]
+    np.testing.assert_allclose(imu_in_frd.apply([0.0, 0.0, 9.8]), [0.0, 0.0, -9.8], atol=1e-12)
+    np.testing.assert_allclose(imu_in_frd.apply([0.0, 1.0, 0.0]), [0.0, -1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose((frd_in_flu * imu_in_frd).as_matrix(), np.eye(3), atol=1e-12)
 
 
 def test_truth_state_and_fix_match_the_decimated_truth(stock):
@@ -250,7 +277,42 @@ def test_imu_ros_at_a_lower_rate_holds_block_mean_rates(tmp_path):
     got = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
                     for m in decoded])
     assert got.shape == mean_rate.shape
-    np.testing.assert_allclose(got, mean_rate, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(got, mean_rate * [1.0, -1.0, -1.0], rtol=1e-12, atol=0)  # FLU
     stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in decoded])
     epoch_s = epoch_ns(synthetic.EPOCH_UTC) / 1e9
-    np.testing.assert_allclose(stamps - epoch_s, imu.time_s[9::10], atol=1e-6)
+    centre = 0.5 * (imu.time_s[::10] - imu.dt_s[::10] + imu.time_s[9::10])
+    np.testing.assert_allclose(stamps - epoch_s, centre, atol=1e-6)
+
+
+def test_foxglove_poses_are_the_body_flu_in_enu_at_the_fix(stock):
+    """/truth/pose read by the stock decoder against the /truth/state rows it was made of
+    (those of /truth/fix): the
+    position from WGS-84 radii at the fix with the second-order convergence of the parallel
+    (good to 0.1 % over the 6 km synthetic circle), the attitude as FLU in ENU: yaw = 90 deg
+    - heading, pitch = -pitch (nose up is a negative rotation about FLU's left y), roll
+    unchanged."""
+    _, _, arrays, _ = stock
+    flight, _, _, _ = stock
+    at_fixes = decimation_rows(arrays["/truth/state:time_s"], 1.0 / flight.truth_hz, FIX_HZ)
+    state = {k.split(":")[1]: v[at_fixes] for k, v in arrays.items()
+             if k.startswith("/truth/state:") and k != "/truth/state:log_time"}
+    lat0, lon0 = synthetic.FIX_LAT_RAD, synthetic.FIX_LON_RAD
+    a, e2 = 6378137.0, 6.69437999014e-3
+    w = 1.0 - e2 * np.sin(lat0) ** 2
+    r_north, r_east = a * (1.0 - e2) / w ** 1.5, a / np.sqrt(w)
+    h = state["altitude_m"]
+    east = np.radians(state["longitude_deg"] - np.degrees(lon0)) * (r_east + h) * np.cos(lat0)
+    north = np.radians(state["latitude_deg"] - np.degrees(lat0)) * (r_north + h)
+    north += east**2 * np.tan(lat0) / (2.0 * r_east)  # the parallel curves off the plane
+    pose = "/truth/pose:pose."
+    np.testing.assert_allclose(arrays[pose + "position.x"], east, rtol=1e-3, atol=0.5)
+    np.testing.assert_allclose(arrays[pose + "position.y"], north, rtol=1e-3, atol=0.5)
+    q = np.stack([arrays[pose + f"orientation.{c}"] for c in "xyzw"], axis=1)
+    yaw, pitch, roll = Rotation.from_quat(q).as_euler("ZYX", degrees=True).T
+    np.testing.assert_allclose(np.mod(yaw - (90.0 - state["heading_deg"]) + 180.0, 360.0),
+                               180.0, atol=1e-9)
+    np.testing.assert_allclose(pitch, -state["pitch_deg"], atol=1e-9)
+    np.testing.assert_allclose(roll, state["roll_deg"], atol=1e-9)
+    assert set(arrays["/truth/pose:frame_id"]) == set(arrays["/nav/pose:frame_id"]) == {"map"}
+    assert set(arrays["/tf:child_frame_id"]) == {"base_link"}
+    np.testing.assert_array_equal(arrays["/tf:translation.x"], arrays[pose + "position.x"])

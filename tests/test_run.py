@@ -204,3 +204,224 @@ def test_report_command_writes_the_figures_and_table(short_run, tmp_path, capsys
     written = capsys.readouterr().out.split()
     assert [Path(p).name for p in written] == ["fig2.png", "fig3.png", "report.md"]
     assert all(Path(p).stat().st_size > 0 for p in written)
+
+
+def test_rerun_mcap_check_finds_no_problem_in_a_real_log(short_run):
+    """The check that ships with the rerun CLI: per channel, chunks in time order and the
+    timelines agreeing on row order (two /events chunks over one span were a PROBLEM)."""
+    rerun = Path(sys.executable).parent / "rerun"
+    done = subprocess.run([str(rerun), "mcap", "check", "--full", str(short_run / "short.mcap")],
+                          capture_output=True, text=True, timeout=120, check=False,
+                          env={**os.environ, "RERUN_ANALYTICS": "0"})
+    assert done.returncode == 0, done.stdout + done.stderr
+    table = done.stdout.split("───\n", 1)[1]  # status, id, chunks, topic, issues
+    statuses = {row.split()[3]: row.split()[0] for row in table.splitlines() if row.strip()}
+    assert "/events" in statuses and "/imu/ros" in statuses, done.stdout
+    assert set(statuses.values()) == {"ok"}, done.stdout
+
+
+def _ros_imu(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """(stamps s from the log start, FLU rates, FLU specific forces, frame ids) of /imu/ros
+    read with the stock ROS 2 decoder."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        start = reader.get_summary().statistics.message_start_time
+        msgs = [m for *_, m in reader.iter_decoded_messages(topics=["/imu/ros"])]
+    t = np.array([(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - start) * 1e-9
+                  for m in msgs])
+    w = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
+                  for m in msgs])
+    f = np.array([[m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z]
+                  for m in msgs])
+    return t, w, f, sorted({m.header.frame_id for m in msgs})
+
+
+def _segment_middle(log, kind: str) -> tuple[float, float]:
+    """The middle half of the first hold segment of ``kind`` (turn or straight), s."""
+    times = [e.time_s for e in log.events if e.message.startswith("segment:")]
+    kinds = [e.message.rsplit(":", 1)[1] for e in log.events if e.message.startswith("segment:")]
+    k = kinds.index(kind)
+    start, end = times[k], times[k + 1]
+    return start + 0.25 * (end - start), end - 0.25 * (end - start)
+
+
+def test_imu_ros_is_flu_level_flight_reads_plus_g_and_a_right_turn_a_negative_z_rate(short_run):
+    """REP 145 on a real flight: straight and level the accelerometer z reads +g (normal
+    gravity at 40 deg N, 5000 ft: 9.797 m/s^2); in the right turn the z rate is minus the
+    truth's heading rate times cos(roll) (the FRD z rate psi' cos(theta) cos(phi) - theta'
+    sin(phi), theta' ~ 0)."""
+    path = short_run / "short.mcap"
+    log = load(path)
+    t, w, f, frames = _ros_imu(path)
+    assert frames == ["imu_link"]
+    a, b = _segment_middle(log, "straight")
+    level = (t > a) & (t < b)
+    assert abs(f[level, 2].mean() - 9.797) < 0.03, f[level].mean(axis=0)
+    a, b = _segment_middle(log, "turn")
+    turn = (t > a) & (t < b)
+    truth = log.truth_state
+    rows = (truth.time_s > a) & (truth.time_s < b)
+    heading_rate = np.radians(np.diff(np.unwrap(truth.heading_deg[rows], period=360.0))
+                              / np.diff(truth.time_s[rows])).mean()
+    expected = -heading_rate * np.cos(np.radians(truth.roll_deg[rows])).mean()
+    assert heading_rate > 0.9 * np.radians(3.0)  # a right, standard-rate turn
+    np.testing.assert_allclose(w[turn, 2].mean(), expected, rtol=0.02)
+
+
+def _export(short_run: Path) -> Path:
+    out = short_run / "short.ros2.mcap"
+    if not out.exists():
+        done = subprocess.run([str(Path(sys.executable).parent / "imu-emulator"), "export",
+                               "ros2", str(short_run / "short.mcap"), str(out)],
+                              capture_output=True, text=True, timeout=120, check=False)
+        assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_export_ros2_is_read_whole_by_rosbags(short_run):
+    """The standard pure-Python ROS bag reader opens the export (ros2 profile, ros2msg
+    schemas only) and deserializes every message; the counts are the log's rows."""
+    from rosbags.highlevel import AnyReader
+
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    counts: dict[str, int] = {}
+    with AnyReader([out]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert types == {"/imu": "sensor_msgs/msg/Imu", "/gps/fix": "sensor_msgs/msg/NavSatFix",
+                     "/truth/fix": "sensor_msgs/msg/NavSatFix",
+                     "/nav/fix": "sensor_msgs/msg/NavSatFix",
+                     "/truth/odom": "nav_msgs/msg/Odometry", "/nav/odom": "nav_msgs/msg/Odometry",
+                     "/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage"}
+    assert counts == {"/imu": log.message_counts["/imu/ros"], "/gps/fix": len(log.gps.time_s),
+                      "/truth/fix": len(log.truth_state), "/nav/fix": len(log.nav),
+                      "/truth/odom": len(log.truth_state), "/nav/odom": len(log.nav),
+                      "/tf": len(log.truth_state), "/tf_static": 1}
+
+
+def _rosbag_messages(path: Path, topic: str) -> list:
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path]) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return [reader.deserialize(raw, c.msgtype)
+                for c, _, raw in reader.messages(connections=connections)]
+
+
+def test_export_ros2_imu_and_odometry_are_flu_in_enu(short_run):
+    """The export's /imu as /imu/ros (level +g on z, right turn negative z rate); truth
+    odometry in the ENU frame at the fix: the aircraft crosses the fix at the origin, flies
+    the inbound course 360 (north) with its FLU x along ENU y (yaw +90 deg) and its z up."""
+    from scipy.spatial.transform import Rotation
+
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    start = epoch_of(log)
+    imu = _rosbag_messages(out, "/imu")
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in imu]) - start
+    f_z = np.array([m.linear_acceleration.z for m in imu])
+    w_z = np.array([m.angular_velocity.z for m in imu])
+    a, b = _segment_middle(log, "straight")
+    assert abs(f_z[(t > a) & (t < b)].mean() - 9.797) < 0.03
+    a, b = _segment_middle(log, "turn")
+    assert w_z[(t > a) & (t < b)].mean() < -0.9 * np.radians(3.0) * np.cos(np.radians(20.0))
+    assert {m.header.frame_id for m in imu} == {"imu_link"}
+
+    odom = _rosbag_messages(out, "/truth/odom")
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in odom]) - start
+    position = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for m in odom])
+    crossing = next(e.time_s for e in log.events if e.message == "fix_crossing")
+    assert np.hypot(*position[np.argmin(abs(t - crossing))]) < 30.0  # LNAV's few metres
+    q = np.array([[m.pose.pose.orientation.x, m.pose.pose.orientation.y,
+                   m.pose.pose.orientation.z, m.pose.pose.orientation.w] for m in odom])
+    approach = t < crossing - 5.0  # straight in on the inbound course (direct entry)
+    assert approach.sum() > 200  # 0.5 min to the fix at 10 Hz
+    rotation = Rotation.from_quat(q[approach])  # scalar-last, as ROS
+    yaw = rotation.as_euler("ZYX", degrees=True)[:, 0]
+    np.testing.assert_allclose(yaw, 90.0, atol=3.0)
+    assert (rotation.apply([0.0, 0.0, 1.0])[:, 2] > 0.99).all()  # body z up, level
+    v_x = np.array([m.twist.twist.linear.x for m in odom])[approach]
+    ground_speed = np.hypot(log.truth_state.velocity_north_mps,
+                            log.truth_state.velocity_east_mps)[approach]
+    np.testing.assert_allclose(v_x, ground_speed, rtol=0.01)  # forward along FLU x
+
+
+def test_export_ros2_nav_covariances_are_the_filters_sigmas(short_run):
+    out = _export(short_run)
+    log = load(short_run / "short.mcap")
+    err, filt = log.nav_error, log.nav_filter
+    fixes = _rosbag_messages(out, "/nav/fix")
+    covariance = np.array([m.position_covariance for m in fixes])
+    np.testing.assert_array_equal(covariance[:, 0], err.sigma_east_m ** 2)  # ENU
+    np.testing.assert_array_equal(covariance[:, 4], err.sigma_north_m ** 2)
+    np.testing.assert_array_equal(covariance[:, 8], err.sigma_down_m ** 2)
+    odom = _rosbag_messages(out, "/nav/odom")
+    pose = np.array([m.pose.covariance for m in odom]).reshape(-1, 6, 6)
+    np.testing.assert_array_equal(pose[:, 0, 0], err.sigma_east_m ** 2)
+    np.testing.assert_array_equal(pose[:, 5, 5], filt.sigma_attitude_down_rad ** 2)
+    twist = np.array([m.twist.covariance for m in odom]).reshape(-1, 6, 6)[:, :3, :3]
+    # a rotation keeps the trace of the velocity covariance
+    total = (filt.sigma_velocity_north_mps ** 2 + filt.sigma_velocity_east_mps ** 2
+             + filt.sigma_velocity_down_mps ** 2)
+    np.testing.assert_allclose(np.trace(twist, axis1=1, axis2=2), total, rtol=1e-12)
+
+
+def test_export_ros2_of_a_missing_log_is_one_line(tmp_path, capsys):
+    assert main(["export", "ros2", str(tmp_path / "none.mcap"), str(tmp_path / "out.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "none.mcap" in err[0], err
+    assert not (tmp_path / "out.mcap").exists()
+
+
+def epoch_of(log) -> float:
+    from imu_emulator.record import epoch_ns
+
+    return epoch_ns(log.epoch_utc) * 1e-9
+
+
+def _layout_references(config: dict) -> tuple[set[str], set[tuple[str, str]]]:
+    """(topics, (topic, field) of message paths) that a Foxglove layout's panels name."""
+    topics, fields = set(), set()
+    for panel_id, panel in config["configById"].items():
+        kind = panel_id.split("!")[0]
+        if kind == "map":
+            topics |= set(panel["topicColors"]) | {panel["followTopic"]}
+        elif kind == "Plot":
+            for path in panel["paths"]:
+                topic, field = path["value"].rsplit(".", 1)
+                fields.add((topic, field))
+        elif kind == "3D":
+            topics |= set(panel["topics"])
+        elif kind == "RawMessages":
+            topics.add(panel["topicPath"])
+    return topics | {t for t, _ in fields}, fields
+
+
+def test_foxglove_layout_names_only_what_a_real_log_has(short_run):
+    """docs/foxglove_layout.json against a real run's log read with the stock decoders: each
+    topic is a channel, each plotted field a field of its message, the 3D panel follows a
+    frame the log's FrameTransforms define, and the map shows the three tracks."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    config = json.loads((ROOT / "docs" / "foxglove_layout.json").read_text())
+    topics, fields = _layout_references(config)
+    first: dict[str, object] = {}
+    with open(short_run / "short.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        channels = {c.topic for c in reader.get_summary().channels.values()}
+        for _, channel, _, decoded in reader.iter_decoded_messages(
+                topics=sorted({t for t, _ in fields} | {"/tf"})):
+            first.setdefault(channel.topic, decoded)
+    assert topics <= channels, topics - channels
+    for topic, field in fields:
+        assert field in {d.name for d in first[topic].DESCRIPTOR.fields}, (topic, field)
+    assert config["configById"]["3D!aircraft"]["followTf"] == first["/tf"].child_frame_id
+    assert set(config["configById"]["map!tracks"]["topicColors"]) == {
+        "/truth/fix", "/gps/fix", "/nav/fix"}

@@ -43,20 +43,9 @@ from imu_emulator.montecarlo.risk import (
     linear_risk,
 )
 from imu_emulator.montecarlo.spec import invert_spec, spec_runs, spec_text
+from imu_emulator.progress import Stage, shown
 from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng
-
-
-def _progress(label: str):
-    """A one-line progress printer on a terminal's stderr, else None."""
-    if not sys.stderr.isatty():
-        return None
-
-    def show(done: int, total: int) -> None:
-        print(f"\r{label}: {done}/{total}", end="\n" if done == total else "", file=sys.stderr,
-              flush=True)
-
-    return show
 
 
 def _load(path: str, overrides: Sequence[str], navigator: str | None
@@ -69,8 +58,9 @@ def _load(path: str, overrides: Sequence[str], navigator: str | None
     return s, population
 
 
-def _fly(s: Scenario) -> Flight | None:
-    flight = fly(s)
+def _fly(s: Scenario, quiet: bool) -> Flight | None:
+    with Stage("flight", "sim s", show=shown(quiet)) as bar:
+        flight = fly(s, progress=bar)
     if flight.error is not None:
         print(f"flight ended early: {flight.error}; no Monte Carlo over a partial flight",
               file=sys.stderr)
@@ -108,8 +98,10 @@ def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> 
 
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
                        overrides: Sequence[str] = (), out_dir: str = "runs",
-                       navigator: str | None = None, engine: str = "full") -> int:
-    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local] [--engine E]``.
+                       navigator: str | None = None, engine: str = "full",
+                       quiet: bool = False) -> int:
+    """``imu-emulator montecarlo SCENARIO --runs N [--dask ADDRESS|local] [--engine E]
+    [--quiet]``.
 
     Parameters
     ----------
@@ -121,6 +113,7 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
     navigator : None = ``montecarlo.navigator``; ``"filter"`` or ``"free_inertial"``.
     engine : ``"full"`` (the Monte Carlo), ``"linear"`` (the linear risk engine,
         :mod:`.risk`: ``<name>.linear.json``) or ``"both"``.
+    quiet : no progress bars (there are none either when stderr is not a terminal).
     """
     _check_runs(runs, "--runs")
     _check_engine(engine, runs, "full")
@@ -129,15 +122,16 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
         raise ScenarioError(f"{path}: montecarlo.population is empty and the IMU has no "
                             "random process: every run would be the same unit; give a "
                             "[montecarlo.population] table")
-    flight = _fly(s)
+    flight = _fly(s, quiet)
     if flight is None:
         return 1
     shared = prepare(s, flight, population)
     out = Path(out_dir)
     hal = s.containment.hal_m
     if engine in ("full", "both"):
-        result = study.monte_carlo(shared, population, runs or s.montecarlo.runs, dask=dask,
-                                   on_batch=_progress("runs"))
+        with Stage("runs", "run", show=shown(quiet)) as bar:
+            result = study.monte_carlo(shared, population, runs or s.montecarlo.runs,
+                                       dask=dask, on_batch=bar)
         doc = study.report(result, hal)
         table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
         _write_json(summary, doc)
@@ -161,7 +155,8 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
 def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                  runs: int | None = None, dask: str | None = None, overrides: Sequence[str] = (),
                  out_dir: str = "runs", navigator: str | None = None, engine: str = "both",
-                 directions: int = DIRECTIONS, confirm_units: int = CONFIRM_UNITS) -> int:
+                 directions: int = DIRECTIONS, confirm_units: int = CONFIRM_UNITS,
+                 quiet: bool = False) -> int:
     """``imu-emulator spec SCENARIO --hal 556 --risk 1e-7 [--engine E] [--runs N]``.
 
     Parameters
@@ -191,7 +186,7 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                             "one; remove it, or run montecarlo")
     hal = s.containment.hal_m if hal_m is None else hal_m
     spec_runs(hal_m=hal, risk=risk, runs=runs)
-    flight = _fly(s)
+    flight = _fly(s, quiet)
     if flight is None:
         return 1
     out = Path(out_dir)
@@ -217,8 +212,8 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
         print(linear_spec_text(r, s.name))
         print(f"spec: {summary}")
         return 0
-    r = invert_spec(s, flight, hal_m=hal, risk=risk, runs=runs, dask=dask,
-                    on_batch=_progress("runs"))
+    with Stage("runs", "run", show=shown(quiet)) as bar:
+        r = invert_spec(s, flight, hal_m=hal, risk=risk, runs=runs, dask=dask, on_batch=bar)
     doc = {"scenario": s.name, "engine": "full", "hal_m": hal, "risk": risk,
            "confidence": r.confidence,
            "runs": r.runs, "navigator": "filter" if r.use_filter else "free_inertial",
@@ -241,13 +236,12 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
     return 0
 
 
-def sweep_command(path: str, *, dask: str | None = None, out_dir: str = "runs") -> int:
-    """``imu-emulator sweep GRID.toml [--dask ADDRESS|local]``: one table out."""
-    def show(done: int, total: int, row: dict) -> None:
-        print(f"cell {done}/{total} done: {row.get('p_exceed', row['error'])}",
-              file=sys.stderr)
-
-    rows = sweep.run_sweep(path, dask=dask, on_cell=show if sys.stderr.isatty() else None)
+def sweep_command(path: str, *, dask: str | None = None, out_dir: str = "runs",
+                  quiet: bool = False) -> int:
+    """``imu-emulator sweep GRID.toml [--dask ADDRESS|local] [--quiet]``: one table out."""
+    with (Stage("cells", "cell", show=shown(quiet)) as cells,
+          Stage("flight", "sim s", show=shown(quiet)) as flight):
+        rows = sweep.run_sweep(path, dask=dask, on_cell=cells, on_flight=flight)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = out / f"{Path(path).stem}.sweep.parquet"

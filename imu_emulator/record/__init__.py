@@ -5,7 +5,7 @@ Writing (see :mod:`.writer` for the channels)::
     with LogWriter(path, scenario_toml=..., seed=..., epoch_utc=..., versions=package_versions(),
                    imu_ros=True, imu_ros_hz=None) as log:
         log.write_truth(truth, truth_hz=10.0)
-        log.write_events(events)
+        log.write_events(events, outages=fixes.outages)  # with gps_withheld/restored
         log.write_imu(imu)
         log.write_gps(fixes)
         log.write_nav(nav, truth, fix_lat_rad=..., fix_lon_rad=..., inbound_course_rad=...)
@@ -17,11 +17,11 @@ carrying the partial ``Log``, for a truncated or damaged file) and ``info(path) 
 """
 
 from .nav_error import nav_error
-from .reader import Log, PartialLogError, info, load
+from .reader import Log, PartialLogError, info, load, log_scenario
 from .timebase import epoch_ns, log_time_ns
 from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
 from .writer import LogWriter, package_versions
 
 __all__ = ["LogWriter", "package_versions", "load", "info", "Log", "PartialLogError",
-           "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack", "FilterTrack",
-           "FixTrack", "ImuTrack", "InnovationTrack"]
+           "log_scenario", "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack",
+           "FilterTrack", "FixTrack", "ImuTrack", "InnovationTrack"]

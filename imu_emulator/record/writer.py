@@ -7,8 +7,13 @@ Channels (the log contract of issues 2 and 5)::
     /events         foxglove.Log             flight events, gps_withheld/restored, error:<reason>
     /imu            imu_emulator.ImuSamples  every IMU increment, in blocks of
                                              record.imu_samples_per_message
-    /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, frame
-                                             imu_frd), every sample or block means (imu_ros_hz)
+    /imu/ros        sensor_msgs/msg/Imu      mean rates and specific force (ROS 2, CDR, FLU
+                                             frame imu_link, REP 145; :mod:`.ros`), every
+                                             sample or block means (imu_ros_hz)
+    /tf_static      tf2_msgs/msg/TFMessage   base_link (FLU) -> base_link_frd -> imu_link
+    /truth/pose     foxglove.PoseInFrame     truth body FLU pose in ``map``, ENU at the fix,
+    /nav/pose       foxglove.PoseInFrame     and nav's, at record.fix_hz (:meth:`write_poses`)
+    /tf             foxglove.FrameTransform  truth base_link in map (what 3D panels follow)
     /gps/fix        foxglove.LocationFix     fixes that reach the filter
     /nav/state      imu_emulator.NavState    navigation output
     /nav/fix        foxglove.LocationFix     nav at record.fix_hz, with the filter's covariance
@@ -31,22 +36,26 @@ from pathlib import Path
 from types import TracebackType
 
 import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
 from ..errors import LogError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
+from ..imu.model import ImuModel
 from ..imu.samples import ImuSamples
+from ..local_frame import LocalFrame, pose_enu_flu
 from ..nav.solution import NavSolution
 from ..rotations import quat_to_euler_stack
 from ..units import RAD_TO_DEG
-from . import payloads, schemas, wire
+from . import payloads, ros, schemas, wire
 from .container import COMPRESSIONS, ContainerWriter
 from .nav_error import nav_error
 from .timebase import epoch_ns, log_time_ns
 from .tracks import ErrorTrack
 
 LOG_LEVEL_INFO, LOG_LEVEL_ERROR = 2, 4  # foxglove.Log.Level
-ROS_FRAME_ID = "imu_frd"  # REP 103 suffix convention for a forward-right-down body frame
+MAP_FRAME_ID = "map"  # ENU at the holding fix (REP 103/105 local frame)
 _RGBA = {"/truth/fix": (0.1, 0.7, 0.2, 1.0), "/gps/fix": (1.0, 0.55, 0.0, 1.0),
          "/nav/fix": (0.15, 0.35, 0.95, 1.0)}
 _MESSAGE_RECORD = struct.Struct("<BQHIQQ")
@@ -64,7 +73,11 @@ def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     plan = [("/truth/state", state), ("/truth/fix", fix), ("/events", schemas.log_schema()),
             ("/imu", schemas.project_schema("ImuSamples"))]
     if imu_ros:
-        plan.append(("/imu/ros", schemas.ros2_imu_schema()))
+        plan += [("/imu/ros", schemas.ros2_imu_schema()),
+                 ("/tf_static", schemas.ros2_tf_schema())]
+    pose = schemas.foxglove_schema(PoseInFrame)
+    plan += [("/truth/pose", pose), ("/nav/pose", pose),
+             ("/tf", schemas.foxglove_schema(FrameTransform))]
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
              ("/nav/error", schemas.project_schema("NavError")),
              ("/nav/filter", schemas.project_schema("NavFilter")),
@@ -92,18 +105,6 @@ def decimation_rows(time_s: np.ndarray, dt_s: float, rate_hz: float) -> np.ndarr
     phase = time_s * rate_hz - np.rint(time_s * rate_hz)
     half_step = 0.5 * min(dt_s * rate_hz, 1.0)
     return np.flatnonzero((phase > -half_step) & (phase <= half_step))
-
-
-def block_means(imu: ImuSamples, rate_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean rate and specific force over consecutive blocks of ``round(imu_rate / rate_hz)``
-    samples (the last block may be shorter): ``sum(dtheta) / sum(dt)``, ``sum(dv) / sum(dt)``,
-    stamped at each block's end. Returns (m,) times, (m, 3) w_ib_b, (m, 3) f_b."""
-    per_block = max(1, round(1.0 / (float(np.median(imu.dt_s)) * rate_hz)))
-    starts = np.arange(0, len(imu), per_block)
-    dt = np.add.reduceat(imu.dt_s, starts)[:, None]
-    ends = np.r_[starts[1:], len(imu)] - 1
-    return (imu.time_s[ends], np.add.reduceat(imu.dtheta_b, starts, axis=0) / dt,
-            np.add.reduceat(imu.dv_b, starts, axis=0) / dt)
 
 
 class LogWriter:
@@ -195,14 +196,24 @@ class LogWriter:
         fix = self._fix_rows(t)
         self._location_fixes("/truth/fix", _rows_of(columns, fix), None, t[fix])
 
-    def write_events(self, events: Iterable[FlightEvent]) -> None:
-        """``/events``: flight events (``error:*`` messages at ERROR level, others INFO)."""
-        self._events([(e.time_s, e.message, "flight") for e in events])
+    def write_events(self, events: Iterable[FlightEvent], *,
+                     outages: np.ndarray | None = None) -> None:
+        """``/events``: flight events (``error:*`` messages at ERROR level, others INFO) and
+        ``gps_withheld`` / ``gps_restored`` at the bounds of each (w, 2) outage window that
+        falls within the flight written so far, in one time-ordered batch: a second batch over
+        the same span would make overlapping chunks, which MCAP readers report as unordered."""
+        batch = [(e.time_s, e.message, "flight") for e in events]
+        windows = np.empty((0, 2)) if outages is None else np.asarray(outages, np.float64)
+        batch += [(float(s), text, "gnss") for column, text in
+                  ((0, "gps_withheld"), (1, "gps_restored")) for s in windows[:, column]
+                  if 0.0 <= s <= self._last_time_s]
+        self._events(batch)
 
-    def write_imu(self, imu: ImuSamples) -> None:
-        """``/imu`` (and ``/imu/ros``): every sample of one IMU realization, in messages of
-        ``imu_samples_per_message`` consecutive samples, each logged at its last sample's time
-        (when a recorder has the block)."""
+    def write_imu(self, imu: ImuSamples, model: ImuModel | None = None) -> None:
+        """``/imu`` (and ``/imu/ros``, ``/tf_static``): every sample of one IMU realization, in
+        messages of ``imu_samples_per_message`` consecutive samples, each logged at its last
+        sample's time (when a recorder has the block); ``/imu/ros`` covariances from the
+        ``model``'s noise (zero, unknown, without it)."""
         if imu.runs != 1 or imu.dtheta_b.ndim != 2:
             raise LogError(f"a log holds one IMU realization; got a batch of {imu.runs} runs")
         columns = {"time_s": imu.time_s, "dt_s": imu.dt_s}
@@ -217,26 +228,25 @@ class LogWriter:
                 self._fixed("/imu", payloads.imu_layout(size), blocks,
                             imu.time_s[start + size - 1:stop:size])
         if "/imu/ros" in self._channels and len(imu):
-            t, w_ib_b, f_b = imu.time_s, imu.w_ib_b, imu.f_b
-            if self._imu_ros_hz is not None:
-                t, w_ib_b, f_b = block_means(imu, self._imu_ros_hz)
-            stamps = payloads.stamp_columns(log_time_ns(time_s=t, epoch_ns=self._epoch_ns))
-            ros = {**stamps, "angular_velocity": w_ib_b, "linear_acceleration": f_b}
-            self._fixed("/imu/ros", payloads.ros_imu_layout(ROS_FRAME_ID), ros, t)
+            noise = (None, None) if model is None else (model.gyro, model.accel)
+            rows = ros.imu_rows(imu, self._imu_ros_hz, *noise)
+            stamps = payloads.stamp_columns(log_time_ns(time_s=rows.stamp_s,
+                                                        epoch_ns=self._epoch_ns))
+            self._fixed("/imu/ros", payloads.ros_imu_layout(ros.IMU_FRAME_ID), {
+                **stamps, "angular_velocity": rows.w_ib_i, "linear_acceleration": rows.f_i,
+                "angular_velocity_covariance": rows.w_covariance,
+                "linear_acceleration_covariance": rows.f_covariance}, rows.end_s)
+            self._fixed("/tf_static", wire.FixedLayout([
+                wire.const("_tf", ros.static_transforms(self._epoch_ns))]), {}, np.zeros(1))
 
     def write_gps(self, gps: GnssFixes) -> None:
-        """``/gps/fix`` for the fixes that reach the filter, and ``gps_withheld`` /
-        ``gps_restored`` events at the bounds of each outage window that falls within the
-        flight written so far (or the fixes)."""
+        """``/gps/fix`` for the fixes that reach the filter (the outage events go with the
+        flight's, :meth:`write_events`)."""
         t = np.asarray(gps.time_s, np.float64)
         columns = {"latitude_deg": gps.lat_rad * RAD_TO_DEG,
                    "longitude_deg": gps.lon_rad * RAD_TO_DEG, "altitude_m": gps.alt_m}
         sigma = np.broadcast_to(np.asarray(gps.sigma_r_n, np.float64), (len(t), 3))
         self._location_fixes("/gps/fix", columns, sigma, t)
-        horizon = max(self._last_time_s, float(t.max()) if len(t) else 0.0)
-        bounds = [(float(s), "gps_withheld") for s, _ in gps.outages]
-        bounds += [(float(e), "gps_restored") for _, e in gps.outages]
-        self._events([(s, text, "gnss") for s, text in bounds if 0.0 <= s <= horizon])
 
     def write_nav(self, nav: NavSolution, truth: Truth, *, fix_lat_rad: float,
                   fix_lon_rad: float, inbound_course_rad: float) -> ErrorTrack:
@@ -269,6 +279,33 @@ class LogWriter:
         self._fixed("/nav/innovation", payloads.track_layout("NavInnovation"), innovation,
                     t_innovation)
         return error
+
+    def write_poses(self, truth: Truth, nav: NavSolution, *, truth_hz: float,
+                    fix_lat_rad: float, fix_lon_rad: float) -> None:
+        """``/truth/pose``, ``/nav/pose`` and ``/tf``: the body FLU of the truth and of nav in
+        ``map``, the ENU frame at the fix with its origin at the median truth height
+        (:mod:`imu_emulator.local_frame`), at the rows of ``/truth/fix`` and ``/nav/fix``
+        (fix_hz: at 10 Hz they would add 9.5 MB per flight hour, measured)."""
+        rows = decimation_rows(truth.time_s, truth.dt_s, truth_hz)
+        rows = rows[self._fix_rows(truth.time_s[rows])]  # the /truth/fix rows
+        k = self._fix_rows(np.asarray(nav.time_s, np.float64))
+        frame = LocalFrame(fix_lat_rad, fix_lon_rad, float(np.median(truth.alt_m)))
+        for topic, t, columns in (
+                ("/truth/pose", truth.time_s[rows], state_columns(
+                    truth.time_s[rows], truth.lat_rad[rows], truth.lon_rad[rows],
+                    truth.alt_m[rows], truth.v_n[rows], truth.q_nb[rows])),
+                ("/nav/pose", nav.time_s[k], state_columns(nav.time_s[k], nav.lat_rad[k],
+                                                           nav.lon_rad[k], nav.alt_m[k],
+                                                           nav.v_n[k], nav.q_nb[k]))):
+            position, q, _ = pose_enu_flu(frame, columns["latitude_deg"],
+                                          columns["longitude_deg"], columns["altitude_m"],
+                                          columns["roll_deg"], columns["pitch_deg"],
+                                          columns["heading_deg"])
+            pose = payloads.pose_columns(position, q)
+            self._stamped(topic, payloads.pose_in_frame_layout(MAP_FRAME_ID), pose, t, 1)
+            if topic == "/truth/pose":  # one batch: a second over the same span would overlap
+                self._stamped("/tf", payloads.frame_transform_layout(
+                    MAP_FRAME_ID, ros.BODY_FLU_FRAME_ID), pose, t, 1)
 
     def write_error(self, reason: str, *, time_s: float | None = None) -> None:
         """An ``error:<reason>`` event at ``time_s`` (default: the latest time written)."""
@@ -330,10 +367,7 @@ class LogWriter:
 
     def _location_fixes(self, topic: str, columns: dict, sigma_ned_m: np.ndarray | None,
                         time_s: np.ndarray) -> None:
-        if len(time_s) == 0:
-            return
-        channel_id, lt, sequence = self._start(topic, time_s)
-        n = len(lt)
+        n = len(time_s)
         fix = {"latitude": columns["latitude_deg"], "longitude": columns["longitude_deg"],
                "altitude": columns["altitude_m"]}
         if sigma_ned_m is not None:  # Foxglove: row-major East-North-Up, m^2
@@ -342,12 +376,21 @@ class LogWriter:
             covariance[:, [0, 4, 8]] = variance[:, [1, 0, 2]]
             fix["position_covariance"] = covariance
         layout = payloads.location_fix_layout(sigma_ned_m is not None, _RGBA[topic])
-        tail, tail_lengths = payloads.timestamp_piece(lt)
+        self._stamped(topic, layout, fix, time_s, payloads.LOCATION_FIX_TIMESTAMP_FIELD)
+
+    def _stamped(self, topic: str, layout: wire.FixedLayout, columns: dict,
+                 time_s: np.ndarray, timestamp_field: int) -> None:
+        """Fixed-width protobuf messages followed by their log time as a Timestamp field."""
+        if len(time_s) == 0:
+            return
+        channel_id, lt, sequence = self._start(topic, time_s)
+        n = len(lt)
+        tail, tail_lengths = payloads.timestamp_piece(lt, timestamp_field)
         header = wire.message_header(channel_id, None).pack(n, {
             "record_length": wire.MESSAGE_HEADER_BYTES + layout.itemsize + tail_lengths,
             "sequence": sequence, "log_time": lt, "publish_time": lt})
         data, sizes = wire.ragged_concat([wire.fixed_piece(header),
-                                          wire.fixed_piece(layout.pack(n, fix)),
+                                          wire.fixed_piece(layout.pack(n, columns)),
                                           (tail, tail_lengths)])
         self._commit(topic, wire.ragged_bytes(data, sizes), sizes, lt)
 
