@@ -2,7 +2,8 @@
 
 Nothing imports this module; it only calls the stages. Every error the tool raises on purpose
 (:class:`~imu_emulator.errors.ImuEmulatorError`) ends the command with one line on stderr and
-exit status 2; a run whose flight faulted exits 1, an interrupted one 130, after closing its log.
+exit status 2; a run that faulted or could not write its log exits 1, one stopped by Ctrl-C or
+SIGTERM 130 or 143, after closing its log.
 """
 
 import argparse

@@ -22,3 +22,12 @@ class LogError(ImuEmulatorError):
 class AnalysisError(ImuEmulatorError):
     """An analysis input (model parameters, arrays, windows) is invalid; the message names the
     argument, its value and what is allowed."""
+
+
+class LogWriteError(LogError):
+    """The log could not be written (a full disk, a file size limit, an I/O error); the file
+    is left unfinished, without a footer, so no reader takes it for a whole log."""
+
+
+class RunLockedError(ImuEmulatorError):
+    """Another run holds the lock of the same output name; the message names it."""

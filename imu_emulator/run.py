@@ -1,9 +1,14 @@
-"""One flight test end to end: fly, emulate the IMU, navigate, and log as each stage finishes.
+"""One flight test end to end: fly, emulate the IMU, navigate, and log as each stage goes.
 
-The log is opened before JSBSim starts and every stage's values are written as soon as the
-stage returns, so a fault or Ctrl-C at any point leaves a valid, closed MCAP holding all that
-was computed, ending with an ``error:<reason>`` event. The run then writes
-``<name>.summary.json`` (blocks ``flight``, ``nav``, ``timing``) and prints the verdict table.
+The log is opened before JSBSim starts; the flight is written part by part while JSBSim flies
+(:data:`imu_emulator.flight.session.STREAM_S`), every later stage's values as soon as the stage
+returns. A fault, Ctrl-C or SIGTERM at any point leaves a valid, closed MCAP holding all that
+was computed, ending with an ``error:<reason>`` event; a non-finite value in any stage's output
+is such a fault (``error:diverged``): it is not written and ends the run. A failed write leaves
+the log unfinished (:class:`~imu_emulator.errors.LogWriteError`). ``imu-emulator run``
+(:func:`run_scenario`) writes it all under the partial names of :mod:`.run_files` and replaces
+the previous ``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``nav``,
+``timing``) only when the run ends without an error.
 """
 
 import json
@@ -15,7 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import Flight, flight_summary, fly
+from imu_emulator import stopping
+from imu_emulator.errors import LogWriteError
+from imu_emulator.flight import Flight, Truth, flight_summary, fly
+from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
@@ -23,11 +31,11 @@ from imu_emulator.nav.imu_errors import ImuErrorSigmas
 from imu_emulator.nav.navigator import initial_state, navigate
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
+from imu_emulator.run_files import RunFiles
 from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
 
 EXIT_FAULT = 1
-EXIT_INTERRUPTED = 130
 
 
 @dataclass
@@ -42,6 +50,7 @@ class RunResult:
     nav: NavSolution | None = None
     nav_error: ErrorTrack | None = None
     error: str | None = None
+    write_failure: str | None = None
     timing: dict = field(default_factory=dict)
 
 
@@ -74,43 +83,74 @@ def _progress_bar(enabled: bool):
 
 
 def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResult:
-    """Run every stage of a validated scenario, writing the log as they finish.
+    """Run every stage of a validated scenario, writing the log as they go.
 
-    Ctrl-C at any stage ends the run with ``result.error == "interrupted"`` and a closed log
-    ending in ``error:interrupted``; every stage value computed before it is kept.
+    Ctrl-C (or a :class:`~imu_emulator.stopping.Stopped` signal) at any stage ends the run with
+    ``result.error`` ``"interrupted"`` (``"terminated"``) and a closed log ending in that
+    ``error:`` event; a write failure with ``"write_failed"``, ``result.write_failure`` saying
+    why, and the log left unfinished. Every stage value computed before is kept.
     """
     result = RunResult(s, mcap_path)
     clock = _Clock(result.timing)
-    with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,
-                   epoch_utc=s.epoch_utc, versions=package_versions(),
-                   imu_ros=s.record.imu_ros,
-                   imu_ros_hz=s.record.imu_ros_hz or None,
-                   imu_samples_per_message=s.record.imu_samples_per_message,
-                   fix_hz=s.record.fix_hz) as log:
-        try:
-            _run_stages(s, log, result, clock, progress)
-        except KeyboardInterrupt:
-            if result.error is None:
-                log.write_error("interrupted")
-            result.error = "interrupted"
-        t = time.perf_counter()
+    t = clock.start
+    try:
+        with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,
+                       epoch_utc=s.epoch_utc, versions=package_versions(),
+                       imu_ros=s.record.imu_ros, imu_ros_hz=s.record.imu_ros_hz or None,
+                       imu_samples_per_message=s.record.imu_samples_per_message,
+                       fix_hz=s.record.fix_hz) as log:
+            try:
+                with np.errstate(over="ignore", invalid="ignore"):  # non-finite: diverged
+                    _run_stages(s, log, result, clock, progress)
+            except KeyboardInterrupt as exc:
+                if result.error is None:
+                    log.write_error(stopping.reason_of(exc))
+                result.error = stopping.reason_of(exc)
+            t = time.perf_counter()
+    except LogWriteError as exc:
+        result.error, result.write_failure = "write_failed", str(exc)
+    except KeyboardInterrupt as exc:  # while the log opened or closed (it is closed)
+        result.error = result.error or stopping.reason_of(exc)
     clock.lap("record_s", t)  # closing finishes the chunks compressed in the background
     result.timing["wall_s"] = time.perf_counter() - clock.start
     return result
 
 
+def _first_non_finite_s(time_s: np.ndarray, arrays: list[np.ndarray]) -> float | None:
+    """Time of the first row where any of ``arrays`` (rows along axis 0) is not finite."""
+    bad = np.zeros(len(time_s), bool)
+    for values in arrays:
+        bad |= ~np.isfinite(values.reshape(len(time_s), -1)).all(axis=1)
+    return float(time_s[int(np.argmax(bad))]) if bad.any() else None
+
+
+def _diverged(log: LogWriter, result: RunResult, time_s: float | None) -> bool:
+    """End the run as ``diverged`` at ``time_s`` (True) if a stage's output is not finite."""
+    if time_s is None:
+        return False
+    log.write_error("diverged", time_s=time_s)
+    result.error = "diverged"
+    return True
+
+
 def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
                 progress: bool) -> None:
     update, close_bar = _progress_bar(progress)
+
+    def record(part: Truth | None, events: tuple[FlightEvent, ...]) -> None:
+        start = time.perf_counter()
+        if part is not None:
+            log.write_truth(part, truth_hz=s.record.truth_hz)
+        log.write_events(events)  # the last part's end with error:<reason> on a fault
+        clock.lap("record_s", start)
+
     t = time.perf_counter()
     try:
-        result.flight = flight = fly(s, progress=update)
+        result.flight = flight = fly(s, progress=update, stream=record)
     finally:
         close_bar()
     t = clock.lap("jsbsim_s", t)
-    log.write_truth(flight.truth, truth_hz=s.record.truth_hz)
-    log.write_events(flight.events)  # ends with error:<reason> if the flight faulted
-    t = clock.lap("record_s", t)
+    result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0)  # logged while flying
     if flight.error is not None:
         result.error = flight.error
         return
@@ -119,6 +159,9 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.imu = imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model,
                                stage_seed(s.seed, "imu"))
     t = clock.lap("imu_s", t)
+    stopping.check()
+    if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
+        return
     log.write_imu(imu)
     t = clock.lap("record_s", t)
 
@@ -129,19 +172,25 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     result.nav = nav = navigate(imu, gnss, baro, init, s.nav, sigmas)
     t = clock.lap("nav_s", t)
+    stopping.check()
     log.write_gps(gnss)
+    rows = [v for v in vars(nav).values()
+            if isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.shape[:1] == (len(nav),)]
+    if _diverged(log, result, _first_non_finite_s(nav.time_s, rows)):
+        return
     hold = flight.hold
-    result.nav_error = log.write_nav(
+    result.nav_error = err = log.write_nav(
         nav, flight.truth, fix_lat_rad=hold.fix_lat_rad, fix_lon_rad=hold.fix_lon_rad,
         inbound_course_rad=hold.inbound_course_rad)
     clock.lap("record_s", t)
+    _diverged(log, result, _first_non_finite_s(err.time_s, list(vars(err).values())))
 
 
 def nav_summary(result: RunResult) -> dict:
     """The ``nav`` block of summary.json, judged over the first GPS outage on the
     ``/nav/error`` rows the log holds (none if the run ended before they were written)."""
     nav, err, hal_m = result.nav, result.nav_error, result.scenario.containment.hal_m
-    if err is None:
+    if err is None or result.error is not None:  # no verdict on a run that did not end well
         return {"hal_m": hal_m}
     out = {"hal_m": hal_m, "outages": result.gnss.outages.tolist()}
     rows, end_row, window = first_outage_rows(nav.time_s, result.gnss)
@@ -174,9 +223,9 @@ def summary(result: RunResult) -> dict:
 
 
 def verdict_table(summary_doc: dict) -> str:
-    """The final table printed after a run."""
+    """The final table printed after a run (no verdict for a run that ended with an error)."""
     nav = summary_doc["nav"]
-    if "horizontal_error_m_at_outage_end" not in nav:
+    if summary_doc["error"] is not None or "horizontal_error_m_at_outage_end" not in nav:
         return f"run ended early: {summary_doc['error']}"
     verdict = "FAIL (HAL exceeded)" if nav["hal_exceeded"] else "PASS"
     rows = [
@@ -207,21 +256,53 @@ def save_recording(result: RunResult, rrd_path: str | Path) -> Path:
 
 def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: bool,
                  rerun: str | None = None) -> int:
-    """``imu-emulator run``: validate, run, write the summary, print the table, and with
-    ``rerun`` write the Rerun recording of the log. Returns the exit status."""
+    """``imu-emulator run``: validate, take the output name's lock, run, write the summary,
+    print the table; with ``rerun`` write the Rerun recording of the log. A run that ends
+    without an error replaces the previous log and summary; any other leaves them as they
+    were and its own under the partial names (:mod:`.run_files`). Returns the exit status:
+    0, 1 for a fault or a failed write, 128 + the signal for a stop (130, 143)."""
     s = scenario_io.load(path, overrides)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    mcap_path = out / f"{s.name}.mcap"
-    result = execute(s, mcap_path, progress=progress)
+    files = RunFiles(Path(out_dir), s.name)
+    files.out.mkdir(parents=True, exist_ok=True)
+    with files.locked(), stopping.signals_stop_run():
+        result = execute(s, files.partial_log, progress=progress)
+        status = _finish(result, files, rerun)
+        late = stopping.received()
+        if late is not None and result.error is None:  # after the last stage: all is written
+            print(f"imu-emulator: {late.reason} after the run had ended; its files are complete",
+                  file=sys.stderr)
+            return late.exit_status
+        return status
+
+
+def _finish(result: RunResult, files: RunFiles, rerun: str | None) -> int:
+    """Summary, replacement of the previous files on success, table, messages; the status."""
+    if result.error is None:
+        result.mcap_path = files.log  # the name the summary gives, once published
     doc = summary(result)
-    summary_path = out / f"{s.name}.summary.json"
-    summary_path.write_text(json.dumps(doc, indent=2) + "\n")
+    try:
+        files.partial_summary.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        summary_path, no_summary = files.partial_summary, ""
+    except OSError as exc:
+        summary_path, no_summary = None, f"; no summary written ({exc.strerror or exc})"
+    if result.error is None and summary_path is not None:
+        files.publish()
+        summary_path = files.summary
     print(verdict_table(doc))
-    print(f"log: {mcap_path}\nsummary: {summary_path}")
+    log_path = files.log if result.error is None else files.partial_log
+    print(f"log: {log_path}\nsummary: {summary_path or 'not written'}")
+    if result.error == "write_failed":
+        print(f"imu-emulator: {result.write_failure}; the log is left unfinished (no footer) "
+              f"as {log_path}{no_summary}", file=sys.stderr)
+        return EXIT_FAULT
+    if no_summary:
+        print(f"imu-emulator: {files.partial_summary}: cannot write{no_summary[1:]}",
+              file=sys.stderr)
+        return EXIT_FAULT
     if rerun:
         print(f"recording: {save_recording(result, rerun)}")
-    if result.error == "interrupted":
-        print(f"interrupted: {mcap_path} holds what was computed", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    status = stopping.exit_status(result.error or "")
+    if status is not None:
+        print(f"{result.error}: {log_path} holds what was computed", file=sys.stderr)
+        return status
     return EXIT_FAULT if result.error else 0

@@ -24,14 +24,15 @@ from numba import njit
 
 from imu_emulator import scenario
 from imu_emulator.flight import Truth, fly
-from imu_emulator.flight.fdm import TruthRecorder, assemble_truth
-from imu_emulator.flight.session import prepare
+from imu_emulator.flight.fdm import TruthRecorder, assemble_truth, join_truth
+from imu_emulator.flight.session import _TruthParts, prepare
 from imu_emulator.rotations import (
     quat_conjugate,
     quat_multiply,
     quat_multiply_stack,
     quat_to_dcm,
     quat_to_dcm_stack,
+    quat_to_euler_stack,
     quat_to_rotvec,
     quat_to_rotvec_stack,
     rotvec_to_quat,
@@ -208,6 +209,35 @@ def strapdown_report(truth) -> dict[int, tuple[float, float, float]]:
               f"{out[scheme][1]:.4f} m/s, position {out[scheme][2]:.3f} m "
               f"over {truth.time_s[-1]:.0f} s")
     return out
+
+
+def test_truth_parts_streamed_while_flying_join_to_the_whole_tables_truth():
+    """fly() assembles the truth in parts as it flies (to log it as it goes): joined, the
+    parts are bit for bit what one assembly of the whole row table gives, through a full
+    turn (the heading wraps, and with it the sign of the Euler quaternion)."""
+    sc = scenario.from_dict({"name": "parts"})
+    fdm, _, _ = prepare(sc)
+    fdm["ap/roll-cmd-rad"] = 0.3
+    recorder = TruthRecorder(fdm)
+    dt = 1.0 / sc.flight.rate_hz
+    parts = _TruthParts(recorder, dt, sc.epoch_utc)
+    for k in range(1400):  # 140 s at about 3 deg/s
+        recorder.advance(20)
+        if k % 97 == 0:
+            parts.next(last=False)
+    recorder.finish()
+    parts.next(last=True)
+    assert len(parts.parts) > 10
+    fast, slow = recorder.tables()
+    whole = assemble_truth(fast, slow, dt, sc.epoch_utc)
+    joined = join_truth(parts.parts)
+    for f in fields(Truth):
+        a, b = getattr(whole, f.name), getattr(joined, f.name)
+        assert np.array_equal(a, b), f.name
+    heading = np.unwrap(quat_to_euler_stack(joined.q_nb)[:, 2])
+    assert heading[-1] - heading[0] > 2 * np.pi
+    for q in (joined.q_nb, joined.q_ib):
+        assert (np.einsum("ij,ij->i", q[1:], q[:-1]) > 0.0).all()
 
 
 def test_perfect_imu_reproduces_the_short_flight(truth):

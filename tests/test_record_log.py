@@ -9,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from imu_emulator.errors import LogError
+from imu_emulator.errors import LogError, LogWriteError
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.record import (
@@ -197,29 +197,29 @@ def test_ctrl_c_while_chunks_compress_still_leaves_them_and_an_interrupted_event
     np.testing.assert_array_equal(read.imu.dv_b, flight.imu.dv_b)
 
 
-def test_a_write_failing_half_way_is_cut_back_and_the_file_still_finished(flight, tmp_path):
-    """A chunk half on disk when the write fails (disk full): the next write first trims it,
-    the summary agrees with what is on disk, and the error reaches the caller."""
+def test_a_write_failing_half_way_is_cut_back_and_the_file_left_unfinished(flight, tmp_path):
+    """A chunk half on disk when the write fails (disk full): the file is cut back to its last
+    whole record, every later write fails at once, and no summary or footer is written, so no
+    reader takes it for a whole log; the error reaches the caller."""
     path = tmp_path / "disk_full.mcap"
-    with pytest.raises(OSError, match="No space"), _writer(path) as log:
+    with pytest.raises(LogWriteError, match="cannot write: No space"), _writer(path) as log:
         log.write_truth(flight.truth, truth_hz=10.0)
         log._out.wait()
-        stream, real_write, failed = log._file, log._file.write, []
+        whole = path.stat().st_size
+        stream, real_write = log._file, log._file.write
 
-        def half_then_fail_once(data):
-            if failed:
-                return real_write(data)
-            failed.append(real_write(bytes(data)[:len(data) // 2]))
+        def half_then_fail(data):
+            real_write(bytes(data)[:len(data) // 2])
             raise OSError(28, "No space left on device")
 
-        stream.write = half_then_fail_once
-        log.write_imu(flight.imu)  # /imu fails at its first chunk; /imu/ros is written
+        stream.write = half_then_fail
+        log.write_imu(flight.imu)  # /imu fails at its first chunk
         log._out.wait()
-    read = load(path)  # complete: no PartialLogError, statistics match the chunks on disk
-    assert read.events[-1].message.startswith("error:OSError")
-    assert len(read.imu) == 0
-    assert read.message_counts["/imu/ros"] == len(flight.imu)
-    assert len(read.truth_state) == DURATION_S * 10
+    assert path.stat().st_size == whole
+    with pytest.raises(PartialLogError, match="no footer") as cut:
+        load(path)
+    assert len(cut.value.log.imu) == 0
+    assert len(cut.value.log.truth_state) == DURATION_S * 10
 
 
 def test_write_error_is_an_error_event_at_the_given_time(tmp_path):

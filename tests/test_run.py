@@ -1,12 +1,11 @@
 """`imu-emulator run` end to end, as a user runs it: a real JSBSim flight, a real MCAP log read
-back by the project's reader, the summary, determinism, bad input and Ctrl-C."""
+back by the project's reader, the summary, determinism and bad input (faults and signals:
+tests/test_faults.py)."""
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -106,27 +105,6 @@ def test_bad_input_stops_before_any_work_with_one_line(tmp_path, capsys, overrid
 def test_missing_scenario_file_is_one_line(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.toml")]) == 2
     assert "no such scenario file" in capsys.readouterr().err
-
-
-def test_sigint_mid_flight_leaves_a_valid_log_ending_in_interrupted(tmp_path):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "imu_emulator.cli", "run", str(DEFAULT), "--out", str(tmp_path),
-         "--quiet", "--set", "hold.cycles=8"], env=env, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE)
-    log_path = tmp_path / "default.mcap"
-    deadline = time.monotonic() + 120
-    while not log_path.exists() and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-    time.sleep(2.0)  # past JSBSim's set-up (~0.5 s), well inside the ~6 s of flying
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr.decode()
-    log = load(log_path)
-    assert log.events[-1].message == "error:interrupted"
-    assert len(log.truth_state.time_s) > 0
-    doc = json.loads((tmp_path / "default.summary.json").read_text())
-    assert doc["error"] == "interrupted"
 
 
 def test_flight_fault_ends_with_error_event_and_closed_log(tmp_path):

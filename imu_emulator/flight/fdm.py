@@ -54,7 +54,7 @@ import os
 import struct
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import jsbsim
@@ -367,15 +367,18 @@ class TruthRecorder:
 
     def tables(self) -> tuple[np.ndarray, np.ndarray]:
         """(rows, 16) fast columns and (samples, 5) slow ones led by their row index,
-        read-only views (call it after the last :meth:`advance`)."""
+        read-only views of the buffers: drop them before the next :meth:`advance`, which may
+        grow the buffers."""
         fast = np.frombuffer(self._fast, dtype=float, count=self._fast_end // 8)
         fast.flags.writeable = False
         return (fast.reshape(-1, len(FAST_PROPERTIES)),
                 np.frombuffer(self._slow, dtype=float).reshape(-1, 1 + len(SLOW_PROPERTIES)))
 
 
-def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: str) -> Truth:
-    """Truth in SI from recorded rows (see :class:`TruthRecorder`).
+def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: str, *,
+                   first_row: int = 0) -> Truth:
+    """Truth in SI from recorded rows (see :class:`TruthRecorder`): ``fast`` holds the rows
+    ``first_row, first_row + 1, ...`` of the table, ``slow`` the slow samples around them.
 
     The slow columns are interpolated linearly to the rows. The SI vectors, the geodetic
     position, NED velocity and ``q_ib = q_ie(epa) q_en(lat, lon) q_nb`` come from
@@ -383,7 +386,7 @@ def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: s
     JSBSim's Euler angles, which are relative to the geodetic local frame (integrating the
     rates confirms it).
     """
-    rows = np.arange(fast.shape[0], dtype=float)
+    rows = np.arange(first_row, first_row + fast.shape[0], dtype=float)
     c = {name: np.interp(rows, slow[:, 0], slow[:, i]) for name, i in SLOW_COL.items()}
     epa = c["position/epa-rad"]
     r_i, v_i, w_ib_b, f_b, lat, lon, alt, v_n, q_nb, q_ib = truth_frames(
@@ -400,10 +403,20 @@ def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: s
     )
 
 
+def join_truth(parts: list[Truth]) -> Truth:
+    """Consecutive truth parts as one Truth (each part's quaternions already sign-continuous
+    with the previous part's)."""
+    if len(parts) == 1:
+        return parts[0]
+    arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+              for f in fields(Truth) if f.name not in ("dt_s", "epoch_utc")}
+    return Truth(**arrays, dt_s=parts[0].dt_s, epoch_utc=parts[0].epoch_utc)
+
+
 def true_airspeed_mps(fdm: jsbsim.FGFDMExec) -> float:
     return fdm["velocities/vtrue-fps"] * FT_TO_M
 
 
 __all__ = ["AircraftSettings", "load_settings", "open_fdm", "InitialState", "trim_and_engage",
-           "TruthRecorder", "assemble_truth", "property_nodes", "FAST_PROPERTIES",
+           "TruthRecorder", "assemble_truth", "join_truth", "property_nodes", "FAST_PROPERTIES",
            "SLOW_PROPERTIES", "true_airspeed_mps"]

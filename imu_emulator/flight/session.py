@@ -1,9 +1,12 @@
 """Fly a scenario: plan the ground path, trim JSBSim at the start, step it under the
 project's autopilot with the LNAV at 10 Hz, record the truth at every step.
 
-A fault in flight (NaN, stall, altitude or speed far off, loss of attitude, a JSBSim exception)
-or Ctrl-C ends the flight early: :func:`fly` returns everything flown up to it, with an
-``error:<reason>`` event and ``Flight.error`` set, so the caller can still write a valid log.
+A fault in flight (a non-finite state: ``diverged``; stall, altitude or speed far off, loss of
+attitude, a JSBSim exception) or Ctrl-C ends the flight early: :func:`fly` returns everything
+flown up to it, with an ``error:<reason>`` event and ``Flight.error`` set, so the caller can
+still write a valid log. While it flies, :func:`fly` hands the truth over in parts of
+:data:`STREAM_S` simulated seconds, with the events so far, so the caller can log the flight as
+it goes (a killed process then leaves all but the last part on disk).
 Only invalid input raises (ScenarioError, FlightError before JSBSim steps; FlightError when
 the aircraft cannot be trimmed).
 """
@@ -25,6 +28,7 @@ from imu_emulator.flight.fdm import (
     InitialState,
     TruthRecorder,
     assemble_truth,
+    join_truth,
     load_settings,
     open_fdm,
     property_nodes,
@@ -35,6 +39,8 @@ from imu_emulator.flight.guidance import Lnav, LnavGains
 from imu_emulator.flight.hold import HoldGeometry
 from imu_emulator.flight.plan import TURN_RATE_MARGIN, FlightPlan, plan_flight
 from imu_emulator.flight.truth import FlightEvent, Truth
+from imu_emulator.stopping import check as check_stop
+from imu_emulator.stopping import reason_of
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M
 
 if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
@@ -47,6 +53,10 @@ SPEED_FAULT_FRACTION = 0.35  # |KCAS - command| above this fraction of the comma
 SPEED_FAULT_FILTER_S = 5.0  # KCAS is low-passed first: gusts move the indicated airspeed
 BANK_FAULT_RAD = 60.0 * DEG_TO_RAD
 PITCH_FAULT_RAD = 30.0 * DEG_TO_RAD
+STREAM_S = 30.0
+"""Simulated seconds between the truth parts :func:`fly` hands over: a fixed simulated time,
+so the log's chunks, and so its bytes, do not depend on the machine's speed; JSBSim flies
+100-500x real time here, so a part comes every 0.06-0.3 s of wall time."""
 
 
 @dataclass(frozen=True)
@@ -132,7 +142,7 @@ class _Faults:
 
     def check(self, state: tuple[float, ...]) -> str | None:
         if not all(map(math.isfinite, state)):
-            return "nan"
+            return "diverged"
         if self._alpha.get_double_value() > self._stall_rad:
             return "stall"
         if abs(self._altitude.get_double_value() - self._altitude_ft) > ALTITUDE_FAULT_FT:
@@ -182,13 +192,58 @@ class _LocalPlane:
                 psi)
 
 
-def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = None) -> Flight:
+class _TruthParts:
+    """The recorded rows assembled into consecutive Truth parts while the flight goes on.
+
+    A part ends before the latest finite slow sample (the interpolation of the rows below it
+    is final) or, at the end, with the last row; a non-finite row ends it and every later
+    part. Quaternion signs continue from the previous part, so the parts joined are the Truth
+    :func:`assemble_truth` gives for the whole table, bit for bit.
+    """
+
+    def __init__(self, recorder: TruthRecorder, dt_s: float, epoch_utc: str) -> None:
+        self._recorder, self._dt_s, self._epoch_utc = recorder, dt_s, epoch_utc
+        self.parts: list[Truth] = []
+        self.rows = 0
+        self.finite = True
+
+    def next(self, *, last: bool) -> Truth | None:
+        """The part after the previous one (None when there is no new row)."""
+        if not self.finite:
+            return None
+        fast, slow = self._recorder.tables()
+        slow = slow[np.isfinite(slow).all(axis=1)]
+        end = fast.shape[0] if last else int(slow[-1, 0]) if len(slow) else 0
+        rows = fast[self.rows:end]
+        del fast  # the views must go before the recorder's buffers grow
+        ok = np.isfinite(rows).all(axis=1)
+        if not ok.all():  # one pass over the table; rows only when needed
+            rows, self.finite = rows[: int(np.argmin(ok))], False
+        if rows.shape[0] == 0:
+            return None
+        part = assemble_truth(rows, slow, self._dt_s, self._epoch_utc, first_row=self.rows)
+        if self.parts:
+            previous = self.parts[-1]
+            for q, q_previous in ((part.q_nb, previous.q_nb), (part.q_ib, previous.q_ib)):
+                if float(q[0] @ q_previous[-1]) < 0.0:
+                    q *= -1.0
+        self.parts.append(part)
+        self.rows += rows.shape[0]
+        return part
+
+
+def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = None,
+        stream: Callable[[Truth | None, tuple[FlightEvent, ...]], None] | None = None
+        ) -> Flight:
     """Fly a validated scenario.
 
     Parameters
     ----------
     scenario : from :func:`imu_emulator.scenario.load`.
     progress : called about once per simulated second with (simulated s, expected total s).
+    stream : called every :data:`STREAM_S` simulated seconds and once at the end with the
+        next truth part (rows after the previous part's; None if none) and the events since
+        the previous call; the last call ends with the ``error:<reason>`` event, if any.
 
     Returns
     -------
@@ -205,10 +260,21 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     dt = 1.0 / scenario.flight.rate_hz
     expected_s = plan.path.length_m / plan.tas_mps
     recorder = TruthRecorder(fdm, expected_rows=round(1.1 * expected_s / dt))
+    parts = _TruthParts(recorder, dt, scenario.epoch_utc)
+    sent = 0  # events handed to stream
+
+    def hand_over(part: Truth | None, last_events: tuple[FlightEvent, ...] = ()) -> None:
+        nonlocal sent
+        events, sent = (*lnav.events[sent:], *last_events), len(lnav.events)
+        if stream is not None:  # counted as sent first: a Ctrl-C inside sends nothing twice
+            stream(part, events)
+
     error = None
     next_report = 0.0
+    updates_per_part, updates = max(1, round(STREAM_S * GUIDANCE_HZ)), 0
     try:
         while not lnav.done:
+            check_stop()  # SIGTERM or Ctrl-C noted by the run (imu_emulator.stopping)
             recorder.advance(steps)
             t = recorder.rows() * dt  # the state after the latest step
             state = plane.state()
@@ -219,18 +285,20 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
             if progress is not None and t >= next_report:
                 progress(t, max(expected_s, t))
                 next_report = t + 1.0
-    except KeyboardInterrupt:
-        error = "interrupted"
+            updates += 1
+            if updates % updates_per_part == 0:
+                hand_over(parts.next(last=False))
+    except KeyboardInterrupt as exc:
+        error = reason_of(exc)
     except jsbsim.BaseError:
         error = "jsbsim"
     recorder.finish()
-    fast, slow = recorder.tables()
-    if not np.isfinite(fast).all():  # one pass over the table; rows only when needed
-        fast = fast[: int(np.argmin(np.isfinite(fast).all(axis=1)))]
-    if fast.shape[0] == 0:
+    last = parts.next(last=True)
+    if not parts.parts:
         raise FlightError(f"{scenario.name}: JSBSim produced no finite state")
-    events = list(lnav.events)
-    if error:
-        events.append(FlightEvent((fast.shape[0] - 1) * dt, f"error:{error}"))
-    truth = assemble_truth(fast, slow[np.isfinite(slow).all(axis=1)], dt, scenario.epoch_utc)
-    return Flight(truth=truth, events=tuple(events), hold=plan.hold, error=error)
+    if not parts.finite and error is None:
+        error = "diverged"  # a non-finite value outside the state the faults check
+    errors = (FlightEvent((parts.rows - 1) * dt, f"error:{error}"),) if error else ()
+    hand_over(last, errors)
+    return Flight(truth=join_truth(parts.parts), events=(*lnav.events, *errors),
+                  hold=plan.hold, error=error)

@@ -95,7 +95,7 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
     out.mkdir(parents=True, exist_ok=True)
     table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
     result.write_parquet(table)
-    summary.write_text(json.dumps(doc, indent=2) + "\n")
+    summary.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     print(study.report_text(doc))
     print(f"runs: {table}\nreport: {summary}")
     return 0
@@ -132,7 +132,7 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                         "p_exceed": vars(c.population)} for c in r.classes],
            "wall_s": r.wall_s}
     summary, table = out / f"{s.name}.spec.json", out / f"{s.name}.spec.parquet"
-    summary.write_text(json.dumps(doc, indent=2) + "\n")
+    summary.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     import pyarrow as pa
     import pyarrow.parquet as pq
 

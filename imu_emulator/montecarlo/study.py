@@ -63,7 +63,8 @@ class MonteCarloResult:
         s = self.shared
         meta = {"scenario_toml": scenario_io.to_toml(s.scenario),
                 "navigator": "filter" if s.use_filter else "free_inertial",
-                "outage_s": json.dumps(s.window_s.tolist()), "imu_samples": str(s.samples),
+                "outage_s": json.dumps(s.window_s.tolist(), allow_nan=False),
+                "imu_samples": str(s.samples),
                 "wall_s": f"{self.wall_s:.3f}"}
         table = pa.table(self.columns()).replace_schema_metadata(meta)
         pq.write_table(table, path)

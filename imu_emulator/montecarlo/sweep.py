@@ -112,7 +112,8 @@ def flight_key(s: Scenario) -> str:
 
 def _row(cell: Cell, flight: Flight, runs: int, dask) -> dict:
     s = cell.scenario
-    row = {**{k: json.dumps(v) if isinstance(v, list) else v for k, v in cell.params.items()},
+    row = {**{k: json.dumps(v, allow_nan=False) if isinstance(v, list) else v
+              for k, v in cell.params.items()},
            "hal_m": s.containment.hal_m, "runs": runs, "error": flight.error or ""}
     if flight.error is not None:
         return row

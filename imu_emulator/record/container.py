@@ -12,12 +12,19 @@ Chunks are compressed and written by one background thread, in the order they we
 over, so the caller goes on (the IMU or nav stage computing) while the previous channel
 compresses; zstd releases the GIL. :meth:`ContainerWriter.finish` waits for them.
 
+Each record goes to the file unbuffered as soon as it is built, so a killed process leaves
+every whole record written before it. A write that fails (a full disk, a file size limit)
+cuts the file back to its last whole record and makes every later write, and
+:meth:`ContainerWriter.finish`, raise :class:`~imu_emulator.errors.LogWriteError`: such a
+file never gets the summary and footer that make it look finished.
+
 Reading: :func:`scan` walks the records from the start (no seeking, no trust in the summary),
 keeps every chunk that is whole and whose CRC checks, and says what it could not read.
 
 Reference: MCAP specification (mcap.dev/spec), records and summary section.
 """
 
+import contextlib
 import struct
 import zlib
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -44,6 +51,7 @@ from mcap.records import (
     SummaryOffset,
 )
 
+from ..errors import LogWriteError
 from . import wire
 from .schemas import SchemaSpec
 
@@ -82,7 +90,8 @@ class ContainerWriter:
 
     Parameters
     ----------
-    stream : binary file opened for writing, positioned at 0.
+    stream : binary file opened for writing, positioned at 0, unbuffered (``buffering=0``:
+        what is written is in the file at once).
     library : the Header's writer name.
     compression : ``"zstd"``, ``"lz4"`` or ``""`` (none).
     """
@@ -101,16 +110,35 @@ class ContainerWriter:
         self._offset = 0
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mcap-chunks")
         self._pending: list[Future] = []
+        self._failure: LogWriteError | None = None
         self._write(MAGIC + _framed(Header(profile="", library=library)))
 
     def _write(self, data: bytes) -> None:
         """Append whole records. The offset advances only once they are all written; after a
-        write interrupted part-way (Ctrl-C), the next one first cuts the file back to it."""
-        if self._stream.tell() != self._offset:
-            self._stream.seek(self._offset)
-            self._stream.truncate()
-        self._stream.write(data)
+        write interrupted part-way (Ctrl-C), the next one first cuts the file back to it. An
+        OSError cuts it back at once and fails this write and every later one."""
+        if self._failure is not None:
+            raise self._failure
+        try:
+            if self._stream.tell() != self._offset:
+                self._stream.seek(self._offset)
+                self._stream.truncate()
+            view = memoryview(data)
+            while view:  # an unbuffered write may stop short of a size limit
+                view = view[self._stream.write(view):]
+        except OSError as exc:
+            self._failure = LogWriteError(
+                f"{getattr(self._stream, 'name', 'the log')}: cannot write: "
+                f"{exc.strerror or exc}")
+            with contextlib.suppress(OSError):
+                self._stream.truncate(self._offset)  # shrinking needs no space
+            raise self._failure from None
         self._offset += len(data)
+
+    def check(self) -> None:
+        """Raise the LogWriteError of a write that already failed, without waiting."""
+        if self._failure is not None:
+            raise self._failure
 
     def wait(self) -> None:
         """Block until every batch handed over is on disk; the first batch that failed
@@ -210,7 +238,8 @@ class ContainerWriter:
         """Wait for the worker, then write Data End, the summary (schemas, channels,
         statistics, chunk and metadata indexes, summary offsets) and the Footer; the stream
         stays open. The file is finished even if a batch failed or Ctrl-C comes while waiting:
-        that error is raised afterwards."""
+        that error is raised afterwards; after a failed write (:class:`LogWriteError`) it is
+        left as it is, unfinished."""
         error: BaseException | None = None
         while self._pending:
             try:
@@ -218,6 +247,7 @@ class ContainerWriter:
             except BaseException as exc:  # noqa: BLE001 (re-raised once the file is finished)
                 error = error or exc
         self._worker.shutdown(wait=True)
+        self.check()
         self._write_summary()
         if error is not None:
             raise error

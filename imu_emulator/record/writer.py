@@ -32,7 +32,7 @@ from types import TracebackType
 
 import numpy as np
 
-from ..errors import LogError
+from ..errors import LogError, LogWriteError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
 from ..imu.samples import ImuSamples
@@ -142,7 +142,7 @@ class LogWriter:
         self._imu_ros_hz = imu_ros_hz
         self._imu_block = imu_samples_per_message
         self._fix_hz = fix_hz
-        self._file = open(path, "wb")  # noqa: SIM115 (closed by close())
+        self._file = open(path, "wb", buffering=0)  # noqa: SIM115 (closed by close())
         self._closed = False
         self._error_written = False
         self._last_time_s = 0.0
@@ -175,9 +175,10 @@ class LogWriter:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         try:
-            if exc is not None and not self._error_written and not self._closed:
-                reason = ("interrupted" if isinstance(exc, KeyboardInterrupt)
-                          else f"{type(exc).__name__}: {exc}")
+            if (exc is not None and not self._error_written and not self._closed
+                    and not isinstance(exc, LogWriteError)):
+                reason = ((str(exc) or "interrupted") if isinstance(exc, KeyboardInterrupt)
+                          else f"{type(exc).__name__}: {exc}")  # a signal's: its reason
                 self.write_error(reason)
         finally:
             self.close()
@@ -186,13 +187,14 @@ class LogWriter:
 
     def write_truth(self, truth: Truth, *, truth_hz: float) -> None:
         """``/truth/state`` and ``/truth/fix``: the truth rows nearest to each 1/truth_hz
-        (1/fix_hz) tick."""
+        (1/fix_hz) tick. ``truth`` may be one part of a flight after another (the rows are
+        chosen by their own times), as the flight streams it."""
         rows = decimation_rows(truth.time_s, truth.dt_s, truth_hz)
         t = truth.time_s[rows]
         columns = state_columns(t, truth.lat_rad[rows], truth.lon_rad[rows], truth.alt_m[rows],
                                 truth.v_n[rows], truth.q_nb[rows])
         self._fixed("/truth/state", payloads.track_layout("NavState"), columns, t)
-        fix = self._fix_rows(t)
+        fix = self._fix_rows(t, step_s=max(truth.dt_s, 1.0 / truth_hz))
         self._location_fixes("/truth/fix", _rows_of(columns, fix), None, t[fix])
 
     def write_events(self, events: Iterable[FlightEvent]) -> None:
@@ -295,17 +297,21 @@ class LogWriter:
 
     # ------------------------------------------------------------------------- records
 
-    def _fix_rows(self, time_s: np.ndarray) -> np.ndarray:
-        """Rows of a uniform state series kept for its LocationFix channel (all when the
-        series has fewer than two rows or no fix_hz is set)."""
-        if self._fix_hz is None or len(time_s) < 2:
+    def _fix_rows(self, time_s: np.ndarray, *, step_s: float | None = None) -> np.ndarray:
+        """Rows of a uniform state series of step ``step_s`` (default: its median step) kept
+        for its LocationFix channel (all when no fix_hz is set, or without a step and with
+        fewer than two rows)."""
+        if step_s is None and len(time_s) >= 2:
+            step_s = float(np.median(np.diff(time_s)))
+        if self._fix_hz is None or step_s is None:
             return np.arange(len(time_s))
-        return decimation_rows(time_s, float(np.median(np.diff(time_s))), self._fix_hz)
+        return decimation_rows(time_s, step_s, self._fix_hz)
 
     def _start(self, topic: str, time_s: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         """Channel id, log times and sequence numbers of the next len(time_s) messages."""
         if self._closed:
             raise LogError(f"cannot write {topic}: the log is closed")
+        self._out.check()  # a failed write fails every later one at once
         if topic not in self._channels:
             raise LogError(f"this log has no channel {topic}")
         lt = log_time_ns(time_s=time_s, epoch_ns=self._epoch_ns)
