@@ -174,9 +174,12 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     t = clock.lap("nav_s", t)
     stopping.check()
     log.write_gps(gnss)
-    rows = [v for v in vars(nav).values()
-            if isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.shape[:1] == (len(nav),)]
-    if _diverged(log, result, _first_non_finite_s(nav.time_s, rows)):
+    rows = [v for k, v in vars(nav).items() if not k.startswith("innovation")
+            and isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.shape[:1] == (len(nav),)]
+    bad = [t for t in (_first_non_finite_s(nav.time_s, rows),
+                       _first_non_finite_s(nav.innovation_time_s, [nav.innovation_std]))
+           if t is not None]
+    if _diverged(log, result, min(bad, default=None)):
         return
     hold = flight.hold
     result.nav_error = err = log.write_nav(

@@ -10,6 +10,7 @@ drops the lock when the holder exits, however it ends (SIGKILL included), so no 
 is left behind.
 """
 
+import contextlib
 import fcntl
 import os
 import socket
@@ -73,7 +74,8 @@ class RunFiles:
         try:
             yield
         finally:
-            os.unlink(self.lock)  # still holding it: a waiting open sees a removed file
+            with contextlib.suppress(FileNotFoundError):  # still holding it: a later open
+                os.unlink(self.lock)  # makes a new file, which the inode check tells apart
             os.close(fd)
 
     def publish(self) -> None:

@@ -8,6 +8,7 @@ output folder that already holds a good log of the same name, which must come ou
 byte-identical whenever the run does not end well.
 """
 
+import fcntl
 import json
 import os
 import resource
@@ -236,6 +237,8 @@ def test_sigkill_mid_flight_leaves_the_flight_so_far_for_info_and_the_stock_read
     assert time_s(max(times["/truth/state"])) >= seen[-1]
     assert times["/events"]  # the flight's events so far: fix_crossing, hold_entry ...
     assert not (out / "hold.partial.summary.json").exists()
+    with open(out / "hold.lock", "rb") as lock:  # the killed holder's lock is gone with it
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
 def test_an_interrupted_rerun_leaves_the_good_log_byte_identical(out, good):

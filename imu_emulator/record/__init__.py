@@ -12,8 +12,10 @@ Writing (see :mod:`.writer` for the channels)::
         log.write_error("stall", time_s=...)   # optional: an error:<reason> event
 
 An exception inside ``with`` adds ``error:<reason>`` (``error:interrupted`` for Ctrl-C) and
-the file is finished all the same. Reading: ``load(path) -> Log`` (raises ``PartialLogError``,
-carrying the partial ``Log``, for a truncated or damaged file) and ``info(path) -> str``.
+the file is finished all the same, except after a failed write (``LogWriteError``): that file
+is left unfinished, without a footer. ``write_truth`` takes the flight part by part as well.
+Reading: ``load(path) -> Log`` (raises ``PartialLogError``, carrying the partial ``Log``, for a
+truncated or damaged file) and ``info(path) -> str``.
 """
 
 from .nav_error import nav_error
