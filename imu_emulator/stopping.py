@@ -73,3 +73,4 @@ def signals_stop_run() -> Iterator[None]:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+        _Received.signum = None  # a later fly() outside a run is not stopped by this one's
