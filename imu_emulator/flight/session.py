@@ -214,14 +214,14 @@ class _TruthParts:
         fast, slow = self._recorder.tables()
         slow = slow[np.isfinite(slow).all(axis=1)]
         end = fast.shape[0] if last else int(slow[-1, 0]) if len(slow) else 0
-        rows = fast[self.rows:end]
-        del fast  # the views must go before the recorder's buffers grow
+        rows = fast[self.rows:end]  # views of the recorder's buffers: gone on return,
         ok = np.isfinite(rows).all(axis=1)
         if not ok.all():  # one pass over the table; rows only when needed
             rows, self.finite = rows[: int(np.argmin(ok))], False
         if rows.shape[0] == 0:
             return None
-        part = assemble_truth(rows, slow, self._dt_s, self._epoch_utc, first_row=self.rows)
+        part = assemble_truth(rows, slow, self._dt_s, self._epoch_utc,  # before they grow
+                              first_row=self.rows)
         if self.parts:
             previous = self.parts[-1]
             for q, q_previous in ((part.q_nb, previous.q_nb), (part.q_ib, previous.q_ib)):

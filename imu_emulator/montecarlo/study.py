@@ -127,7 +127,7 @@ def report(result: MonteCarloResult, hal_m: float,
         "horizontal_error_m_max_in_outage": statistics.distribution(f[MAX]),
         "p_exceed_max_in_outage": vars(statistics.exceedance(f[MAX], hal_m, confidence)),
         "p_exceed_at_outage_end": vars(statistics.exceedance(f[END], hal_m, confidence)),
-        "sensitivity_r2": r2,
+        "sensitivity_r2": r2 if slopes else None,  # no fit: null, as strict JSON has no NaN
         "sensitivity": [vars(x) for x in slopes],
         "imu_samples_per_run": s.samples, "wall_s": result.wall_s,
         "samples_runs_per_s": result.samples_runs_per_s,
