@@ -49,10 +49,12 @@ class GnssFixes:
     outages: np.ndarray
 
 
-def _bound_time(bound: float | str, events: tuple[FlightEvent, ...], key: str) -> float:
-    """Seconds of one window bound: a number, a named event, or ``segment:<n>``'s start."""
+def _bound_matches(bound: float | str, events: tuple[FlightEvent, ...], key: str
+                   ) -> list[float]:
+    """Times at which one window bound falls among ``events``: the number itself, or each
+    time of the named event, or of ``segment:<n>``'s start."""
     if isinstance(bound, int | float) and not isinstance(bound, bool):
-        return float(bound)
+        return [float(bound)]
     if isinstance(bound, str) and bound in NAMED_EVENTS:
         matches = [e.time_s for e in events if e.message == bound]
     elif isinstance(bound, str) and bound.startswith("segment:") and bound[8:].isdigit():
@@ -61,6 +63,12 @@ def _bound_time(bound: float | str, events: tuple[FlightEvent, ...], key: str) -
     else:
         raise ScenarioError(f"{key} = {bound!r}: must be a time in s or one of "
                             f"{', '.join(NAMED_EVENTS)}, segment:<n>")
+    return matches
+
+
+def _bound_time(bound: float | str, events: tuple[FlightEvent, ...], key: str) -> float:
+    """Seconds of one window bound: a number, a named event, or ``segment:<n>``'s start."""
+    matches = _bound_matches(bound, events, key)
     if not matches:
         flown = sorted({e.message.rsplit(':', 1)[0] if e.message.startswith('segment:')
                         else e.message for e in events})
@@ -98,6 +106,15 @@ def resolve_outages(events: tuple[FlightEvent, ...],
             raise ScenarioError(f"{key}: end {window.end!r} ({out[i, 1]:.3f} s) comes before "
                                 f"start {window.start!r} ({out[i, 0]:.3f} s)")
     return out
+
+
+def known_outage_bounds(events: tuple[FlightEvent, ...],
+                        windows: list[OutageWindow]) -> np.ndarray:
+    """The (w, 2) outage bounds that the events flown so far fix, NaN for a bound whose event
+    has not happened yet: what a log written while the aircraft flies can already say."""
+    return np.array([[(_bound_matches(bound, events, f"gps.outage[{i}]") or [np.nan])[0]
+                      for bound in (window.start, window.end)]
+                     for i, window in enumerate(windows)]).reshape(len(windows), 2)
 
 
 def withheld(time_s: np.ndarray, outages: np.ndarray) -> np.ndarray:

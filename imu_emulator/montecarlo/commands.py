@@ -86,7 +86,7 @@ def _check_engine(engine: str, runs: int | None, default_runs_engine: str) -> No
 
 def _write_json(path: Path, doc: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, indent=2) + "\n")
+    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
 def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> dict:

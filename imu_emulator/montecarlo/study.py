@@ -63,7 +63,8 @@ class MonteCarloResult:
         s = self.shared
         meta = {"scenario_toml": scenario_io.to_toml(s.scenario),
                 "navigator": "filter" if s.use_filter else "free_inertial",
-                "outage_s": json.dumps(s.window_s.tolist()), "imu_samples": str(s.samples),
+                "outage_s": json.dumps(s.window_s.tolist(), allow_nan=False),
+                "imu_samples": str(s.samples),
                 "wall_s": f"{self.wall_s:.3f}"}
         table = pa.table(self.columns()).replace_schema_metadata(meta)
         pq.write_table(table, path)
@@ -126,7 +127,7 @@ def report(result: MonteCarloResult, hal_m: float,
         "horizontal_error_m_max_in_outage": statistics.distribution(f[MAX]),
         "p_exceed_max_in_outage": vars(statistics.exceedance(f[MAX], hal_m, confidence)),
         "p_exceed_at_outage_end": vars(statistics.exceedance(f[END], hal_m, confidence)),
-        "sensitivity_r2": r2,
+        "sensitivity_r2": r2 if slopes else None,  # no fit: null, as strict JSON has no NaN
         "sensitivity": [vars(x) for x in slopes],
         "imu_samples_per_run": s.samples, "wall_s": result.wall_s,
         "samples_runs_per_s": result.samples_runs_per_s,

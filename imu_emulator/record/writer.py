@@ -39,7 +39,7 @@ import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
-from ..errors import LogError
+from ..errors import LogError, LogWriteError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
 from ..imu.model import ImuModel
@@ -143,10 +143,11 @@ class LogWriter:
         self._imu_ros_hz = imu_ros_hz
         self._imu_block = imu_samples_per_message
         self._fix_hz = fix_hz
-        self._file = open(path, "wb")  # noqa: SIM115 (closed by close())
+        self._file = open(path, "wb", buffering=0)  # noqa: SIM115 (closed by close())
         self._closed = False
         self._error_written = False
         self._last_time_s = 0.0
+        self._events_until_s = -np.inf  # outage bounds up to here are in /events
         try:
             self._out = ContainerWriter(self._file,
                                         library=f"imu-emulator {version('imu-emulator')}",
@@ -176,9 +177,10 @@ class LogWriter:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         try:
-            if exc is not None and not self._error_written and not self._closed:
-                reason = ("interrupted" if isinstance(exc, KeyboardInterrupt)
-                          else f"{type(exc).__name__}: {exc}")
+            if (exc is not None and not self._error_written and not self._closed
+                    and not isinstance(exc, LogWriteError)):
+                reason = ((str(exc) or "interrupted") if isinstance(exc, KeyboardInterrupt)
+                          else f"{type(exc).__name__}: {exc}")  # a signal's: its reason
                 self.write_error(reason)
         finally:
             self.close()
@@ -187,26 +189,30 @@ class LogWriter:
 
     def write_truth(self, truth: Truth, *, truth_hz: float) -> None:
         """``/truth/state`` and ``/truth/fix``: the truth rows nearest to each 1/truth_hz
-        (1/fix_hz) tick."""
+        (1/fix_hz) tick. ``truth`` may be one part of a flight after another (the rows are
+        chosen by their own times), as the flight streams it."""
         rows = decimation_rows(truth.time_s, truth.dt_s, truth_hz)
         t = truth.time_s[rows]
         columns = state_columns(t, truth.lat_rad[rows], truth.lon_rad[rows], truth.alt_m[rows],
                                 truth.v_n[rows], truth.q_nb[rows])
         self._fixed("/truth/state", payloads.track_layout("NavState"), columns, t)
-        fix = self._fix_rows(t)
+        fix = self._fix_rows(t, step_s=max(truth.dt_s, 1.0 / truth_hz))
         self._location_fixes("/truth/fix", _rows_of(columns, fix), None, t[fix])
 
     def write_events(self, events: Iterable[FlightEvent], *,
                      outages: np.ndarray | None = None) -> None:
         """``/events``: flight events (``error:*`` messages at ERROR level, others INFO) and
-        ``gps_withheld`` / ``gps_restored`` at the bounds of each (w, 2) outage window that
-        falls within the flight written so far, in one time-ordered batch: a second batch over
-        the same span would make overlapping chunks, which MCAP readers report as unordered."""
+        ``gps_withheld`` / ``gps_restored`` at the bounds of each (w, 2) outage window (NaN: not
+        known yet) that fall within the truth written since the previous call, in one
+        time-ordered batch: a second batch over the same span would make overlapping chunks,
+        which MCAP readers report as unordered. Called after each streamed truth part, it
+        writes each bound once."""
         batch = [(e.time_s, e.message, "flight") for e in events]
         windows = np.empty((0, 2)) if outages is None else np.asarray(outages, np.float64)
         batch += [(float(s), text, "gnss") for column, text in
                   ((0, "gps_withheld"), (1, "gps_restored")) for s in windows[:, column]
-                  if 0.0 <= s <= self._last_time_s]
+                  if 0.0 <= s <= self._last_time_s and s > self._events_until_s]
+        self._events_until_s = self._last_time_s  # a bound is written once, in time order
         self._events(batch)
 
     def write_imu(self, imu: ImuSamples, model: ImuModel | None = None) -> None:
@@ -332,17 +338,21 @@ class LogWriter:
 
     # ------------------------------------------------------------------------- records
 
-    def _fix_rows(self, time_s: np.ndarray) -> np.ndarray:
-        """Rows of a uniform state series kept for its LocationFix channel (all when the
-        series has fewer than two rows or no fix_hz is set)."""
-        if self._fix_hz is None or len(time_s) < 2:
+    def _fix_rows(self, time_s: np.ndarray, *, step_s: float | None = None) -> np.ndarray:
+        """Rows of a uniform state series of step ``step_s`` (default: its median step) kept
+        for its LocationFix channel (all when no fix_hz is set, or without a step and with
+        fewer than two rows)."""
+        if step_s is None and len(time_s) >= 2:
+            step_s = float(np.median(np.diff(time_s)))
+        if self._fix_hz is None or step_s is None:
             return np.arange(len(time_s))
-        return decimation_rows(time_s, float(np.median(np.diff(time_s))), self._fix_hz)
+        return decimation_rows(time_s, step_s, self._fix_hz)
 
     def _start(self, topic: str, time_s: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         """Channel id, log times and sequence numbers of the next len(time_s) messages."""
         if self._closed:
             raise LogError(f"cannot write {topic}: the log is closed")
+        self._out.check()  # a failed write fails every later one at once
         if topic not in self._channels:
             raise LogError(f"this log has no channel {topic}")
         lt = log_time_ns(time_s=time_s, epoch_ns=self._epoch_ns)
