@@ -277,7 +277,7 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
 
     error = None
     next_report = 0.0
-    updates_per_part, updates = max(1, round(STREAM_S * GUIDANCE_HZ)), 0
+    updates_per_part, updates = max(1, round(STREAM_S * scenario_schema.GUIDANCE_HZ)), 0
     try:
         while not lnav.done:
             check_stop()  # SIGTERM or Ctrl-C noted by the run (imu_emulator.stopping)
