@@ -18,7 +18,8 @@ from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.rotations import quat_to_dcm_stack
-from imu_emulator.scenario import GpsConfig, OutageWindow
+from imu_emulator.scenario import GpsConfig, GpsFaultConfig, OutageWindow
+from imu_emulator.units import DEG_TO_RAD
 
 NAMED_EVENTS = ("hold_entry", "hold_exit", "exit_straight_end")
 
@@ -163,6 +164,19 @@ def offset_geodetic(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,
     return lat, lon, alt_m - d_n[:, 2]
 
 
+def fault_offset_n(time_s: np.ndarray, fault: GpsFaultConfig) -> np.ndarray:
+    """(n, 3) NED offset ``gps.fault`` adds to the position fixes: from ``start_s`` for
+    ``duration_s`` (0: to the end) a step of ``step_m`` or a ramp ``ramp_mps * (t -
+    start_s)``, horizontal, toward ``bearing_deg``; zero elsewhere and for kind "none"."""
+    end_s = fault.start_s + fault.duration_s if fault.duration_s > 0.0 else np.inf
+    on = (time_s >= fault.start_s) & (time_s < end_s)
+    size = {"none": np.zeros_like(time_s), "step": np.full_like(time_s, fault.step_m),
+            "ramp": fault.ramp_mps * (time_s - fault.start_s)}[fault.kind] * on
+    bearing = fault.bearing_deg * DEG_TO_RAD
+    return np.stack([size * np.cos(bearing), size * np.sin(bearing), np.zeros_like(size)],
+                    axis=1)
+
+
 def fix_times(truth: Truth, rate_hz: float) -> np.ndarray:
     """Epochs ``j / rate_hz`` inside the flight's time span."""
     first = np.ceil(truth.time_s[0] * rate_hz - 1e-9) + 0.0  # + 0.0: no -0.0
@@ -213,7 +227,8 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
                           config.vertical_sigma_m])
     sigma_v_n = np.full(3, config.velocity_sigma_mps)
     noise = rng.standard_normal((t.size, 6))
-    lat, lon, alt = offset_geodetic(lat, lon, alt, noise[:, :3] * sigma_r_n)
+    lat, lon, alt = offset_geodetic(lat, lon, alt, noise[:, :3] * sigma_r_n
+                                    + fault_offset_n(t, config.fault))
     v_n = v_n + noise[:, 3:] * sigma_v_n
     keep = ~withheld(t, outages)
     return GnssFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],

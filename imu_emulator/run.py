@@ -3,7 +3,8 @@
 The log is opened before JSBSim starts and every stage's values are written as soon as the
 stage returns, so a fault or Ctrl-C at any point leaves a valid, closed MCAP holding all that
 was computed, ending with an ``error:<reason>`` event. The run then writes
-``<name>.summary.json`` (blocks ``flight``, ``nav``, ``timing``) and prints the verdict table.
+``<name>.summary.json`` (blocks ``flight``, ``nav``, ``integrity``, ``timing``) and prints the
+verdict table.
 """
 
 import json
@@ -19,8 +20,15 @@ from imu_emulator.flight import Flight, flight_summary, fly
 from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
-from imu_emulator.nav.imu_errors import ImuErrorSigmas
-from imu_emulator.nav.navigator import initial_state, navigate
+from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, ImuErrorSigmas
+from imu_emulator.nav.integrity import (
+    IntegrityEpochs,
+    availability_s,
+    integrity_epochs,
+    k_horizontal,
+    k_vertical,
+)
+from imu_emulator.nav.navigator import initial_state, navigate, nis_gate
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
 from imu_emulator.scenario import Scenario
@@ -41,6 +49,7 @@ class RunResult:
     gnss: GnssFixes | None = None
     nav: NavSolution | None = None
     nav_error: ErrorTrack | None = None
+    integrity: IntegrityEpochs | None = None
     error: str | None = None
     timing: dict = field(default_factory=dict)
 
@@ -125,16 +134,29 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.gnss = gnss = make_fixes(flight.truth, flight.events, s.gps,
                                     stage_rng(s.seed, "gnss"))
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
-    sigmas = ImuErrorSigmas.from_model(model)
+    sigmas = assumed_sigmas(s)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    result.nav = nav = navigate(imu, gnss, baro, init, s.nav, sigmas)
+    result.nav = nav = navigate(imu, gnss, baro, init, s.nav, sigmas, truth=flight.truth)
     t = clock.lap("nav_s", t)
     log.write_gps(gnss)
     hold = flight.hold
     result.nav_error = log.write_nav(
         nav, flight.truth, fix_lat_rad=hold.fix_lat_rad, fix_lon_rad=hold.fix_lon_rad,
         inbound_course_rad=hold.inbound_course_rad)
+    c = s.containment
+    result.integrity = integrity_epochs(
+        nav.time_s, nav.cov_r_n, result.nav_error.horizontal_m, result.nav_error.down_m,
+        integrity_risk=c.integrity_risk, hal_m=c.hal_m, val_m=c.val_m)
+    rejected = nav.innovation_time_s[~nav.gps_applied]
+    log.write_integrity(result.integrity, [(t_fix, "gps_innovation") for t_fix in rejected])
     clock.lap("record_s", t)
+
+
+def assumed_sigmas(s: Scenario) -> ImuErrorSigmas:
+    """The navigator's IMU belief: ``[nav.assumed_imu]`` in SI, its noise densities raised to
+    the navigation-grade floor (:mod:`imu_emulator.nav.imu_errors`)."""
+    return ImuErrorSigmas.from_model(ImuModel.from_config(s.nav.assumed_imu)).with_floor(
+        NAVIGATION_GRADE_FLOOR)
 
 
 def nav_summary(result: RunResult) -> dict:
@@ -156,12 +178,41 @@ def nav_summary(result: RunResult) -> dict:
         "north_error_m_at_outage_end": float(err.north_m[k_end]),
         "east_error_m_at_outage_end": float(err.east_m[k_end]),
         "hal_exceeded": bool(horizontal[rows].max() > hal_m),
+        "coast_start": result.scenario.nav.coast_start,
+        "gps_updates": int(nav.gps_applied.size),
+        "gps_rejected": int((~nav.gps_applied).sum()),
+        "gps_false_alarm_probability": result.scenario.nav.monitor.false_alarm_probability,
+        "gps_nis_gate": nis_gate(result.scenario.nav.monitor.false_alarm_probability),
     })
     return out
 
 
+def integrity_summary(result: RunResult) -> dict:
+    """The ``integrity`` block of summary.json: the protection levels' constants, the coast
+    availability over the first outage, MI / HMI / unavailable epoch counts over the run and
+    over that coast, and the largest HPE and HPL in the coast."""
+    epochs, c = result.integrity, result.scenario.containment
+    if epochs is None:
+        return {}
+    _, _, window = first_outage_rows(epochs.time_s, result.gnss)
+    coast = (epochs.time_s >= window[0]) & (epochs.time_s <= window[1])
+    return {
+        "integrity_risk": c.integrity_risk, "k_h": k_horizontal(c.integrity_risk),
+        "k_v": k_vertical(c.integrity_risk), "hal_m": c.hal_m, "val_m": c.val_m,
+        "coast_availability_s": availability_s(epochs, float(window[0]), float(window[1])),
+        "epochs": int(epochs.time_s.size), "coast_epochs": int(coast.sum()),
+        "mi_epochs": int(epochs.misleading.sum()), "hmi_epochs": int(epochs.hazardous.sum()),
+        "unavailable_epochs": int(epochs.unavailable.sum()),
+        "coast_mi_epochs": int(epochs.misleading[coast].sum()),
+        "coast_hmi_epochs": int(epochs.hazardous[coast].sum()),
+        "max_hpe_m_in_coast": float(epochs.hpe_m[coast].max()),
+        "max_hpl_m_in_coast": float(epochs.hpl_m[coast].max()),
+    }
+
+
 def summary(result: RunResult) -> dict:
-    """summary.json: ``flight``, ``nav`` and ``timing`` blocks, plus the error if any."""
+    """summary.json: ``flight``, ``nav``, ``integrity`` and ``timing`` blocks, plus the error
+    if any."""
     return {
         "scenario": result.scenario.name,
         "seed": result.scenario.seed,
@@ -169,6 +220,7 @@ def summary(result: RunResult) -> dict:
         "error": result.error,
         "flight": flight_summary(result.flight) if result.flight is not None else {},
         "nav": nav_summary(result),
+        "integrity": integrity_summary(result),
         "timing": {k: round(v, 4) for k, v in result.timing.items()},
     }
 
@@ -187,10 +239,23 @@ def verdict_table(summary_doc: dict) -> str:
          f"{nav['north_error_m_at_outage_end']:+.1f}, E {nav['east_error_m_at_outage_end']:+.1f})"),
         ("max horizontal error in outage", f"{nav['horizontal_error_m_max_in_outage']:.1f} m"),
         ("horizontal alert limit", f"{nav['hal_m']:.1f} m"),
+        ("coast start", nav["coast_start"]),
+        ("GPS updates rejected", f"{nav['gps_rejected']} of {nav['gps_updates']}"),
+        *_integrity_rows(summary_doc.get("integrity", {})),
         ("verdict", verdict),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _integrity_rows(block: dict) -> list[tuple[str, str]]:
+    if not block:
+        return []
+    return [("coast availability (HPL <= HAL)", f"{block['coast_availability_s']:.1f} s"),
+            ("max HPE / HPL in coast",
+             f"{block['max_hpe_m_in_coast']:.1f} / {block['max_hpl_m_in_coast']:.1f} m"),
+            ("MI / HMI epochs in coast",
+             f"{block['coast_mi_epochs']} / {block['coast_hmi_epochs']}")]
 
 
 def save_recording(result: RunResult, rrd_path: str | Path) -> Path:

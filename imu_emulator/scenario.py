@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from imu_emulator.errors import ScenarioError
-from imu_emulator.imu.presets import PRESETS
+from imu_emulator.imu.presets import DATASHEETS, PRESETS
 
 AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
 
@@ -141,6 +141,27 @@ class ImuConfig:
 
 
 @dataclass(frozen=True)
+class GpsFaultConfig:
+    kind: str = spec("none", choices=("none", "step", "ramp"),
+                     doc="fault added to the position fixes: a step or a ramp from start_s")
+    start_s: float = spec(0.0, lo=0.0, doc="fault onset, s from scenario start")
+    duration_s: float = spec(0.0, lo=0.0, doc="0 = until the end of the flight")
+    step_m: float = spec(0.0, lo=0.0, doc="step size, horizontal")
+    ramp_mps: float = spec(0.0, lo=0.0, doc="ramp rate, horizontal")
+    bearing_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true bearing of the fault offset")
+
+
+@dataclass(frozen=True)
+class AssumedImuConfig(ImuConfig):
+    """``[nav.assumed_imu]``: what the navigator believes about the IMU (its datasheet), the
+    same keys as ``[imu]``; the truth unit is not changed by it."""
+
+    preset: str = spec("datasheet", choices=("datasheet", *PRESETS),
+                       doc="datasheet: the terms the [imu] preset's datasheet publishes "
+                           "(the paper's classes: none, their misalignment is not on it)")
+
+
+@dataclass(frozen=True)
 class OutageWindow:
     start: Any = spec("hold_entry", doc="time in s, or an event: hold_entry, hold_exit, "
                                         "segment:<n>, exit_straight_end")
@@ -156,6 +177,7 @@ class GpsConfig:
     lever_arm_m: list = spec(_zeros(3), shape=(3,), doc="antenna in body axes from the IMU")
     outage: list = spec([], doc="windows GPS is withheld; start/end in s or an event: "
                                 "hold_entry, hold_exit, segment:<n>, exit_straight_end")
+    fault: GpsFaultConfig = field(default_factory=GpsFaultConfig)
 
 
 @dataclass(frozen=True)
@@ -180,11 +202,24 @@ class FilterConfig:
 
 
 @dataclass(frozen=True)
+class MonitorConfig:
+    false_alarm_probability: float = spec(1e-5, lo=0.0, lo_open=True, hi=0.5,
+                                          doc="chi-square test of each GPS update (NIS, 6 "
+                                              "dof): P(reject | fault-free)")
+
+
+@dataclass(frozen=True)
 class NavConfig:
     init: str = spec("truth", choices=("truth", "drawn"),
                      doc="truth: zero initial error; drawn: from the initial covariance")
     output_hz: float = spec(10.0, lo=1.0, hi=1000.0, doc="rate of /nav/state and /nav/error")
+    coast_start: str = spec("filter", choices=("filter", "truth"),
+                            doc="filter: coast from the GPS-aided estimate; truth: nav state "
+                                "set to truth when GPS is first withheld (the paper's "
+                                "perfect calibration)")
     filter: FilterConfig = field(default_factory=FilterConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
+    assumed_imu: AssumedImuConfig = field(default_factory=AssumedImuConfig)
 
 
 @dataclass(frozen=True)
@@ -203,6 +238,9 @@ class RecordConfig:
 class ContainmentConfig:
     hal_m: float = spec(555.6, lo=0.0, lo_open=True,
                         doc="horizontal alert limit the run is judged against; NPA 0.3 NM")
+    val_m: float = spec(50.0, lo=0.0, lo_open=True, doc="vertical alert limit (LPV 50 m)")
+    integrity_risk: float = spec(1e-7, lo=0.0, lo_open=True, hi=0.1,
+                                 doc="P(HPE > HPL) allowed per epoch; sets K_H and K_V")
 
 
 @dataclass(frozen=True)
@@ -361,6 +399,12 @@ def _resolve_preset(raw: dict, source: str) -> dict:
         raise ScenarioError(f"{source}: imu.preset = {name!r}: must be one of "
                             f"{', '.join(repr(p) for p in PRESETS)}")
     merged = {**raw, "imu": _deep_merge(PRESETS[name], imu)}
+    nav = raw.get("nav", {})
+    assumed = nav.get("assumed_imu", {}) if isinstance(nav, dict) else None
+    if isinstance(assumed, dict):
+        belief = assumed.get("preset", "datasheet")
+        base = DATASHEETS[name] if belief == "datasheet" else PRESETS.get(belief, {})
+        merged["nav"] = {**nav, "assumed_imu": _deep_merge(base, assumed)}
     return merged
 
 

@@ -161,3 +161,18 @@ def test_truth_at_matches_interpolation_over_all_rows(flight):
     assert (np.einsum("ij,ij->i", truth.q_nb[1:], truth.q_nb[:-1]) > 0.0).all()
     for mine, ref in zip(truth_at(truth, t), reference, strict=True):
         assert_array_equal(mine, ref)
+
+
+def test_gps_fault_offsets_are_a_step_and_a_ramp_toward_the_bearing():
+    from imu_emulator.gnss import fault_offset_n
+    from imu_emulator.scenario import GpsFaultConfig
+
+    t = np.arange(0.0, 10.0, 1.0)
+    step = fault_offset_n(t, GpsFaultConfig(kind="step", start_s=3.0, duration_s=4.0,
+                                            step_m=50.0, bearing_deg=90.0))
+    np.testing.assert_allclose(step[:, 1], np.where((t >= 3.0) & (t < 7.0), 50.0, 0.0))
+    np.testing.assert_allclose(step[:, [0, 2]], 0.0, atol=1e-12)
+    ramp = fault_offset_n(t, GpsFaultConfig(kind="ramp", start_s=2.0, ramp_mps=0.5,
+                                            bearing_deg=0.0))
+    np.testing.assert_allclose(ramp[:, 0], np.maximum(t - 2.0, 0.0) * 0.5)
+    assert not fault_offset_n(t, GpsFaultConfig()).any()

@@ -194,15 +194,41 @@ def test_correction_refuses_a_non_positive_definite_innovation_covariance():
     n = 16
     P, H = np.zeros((n, n)), np.zeros((1, n))
     x = np.ones(n)
-    ok = ek.correct(x, P, np.ones(1), H, np.zeros((1, 1)), np.ones(n), np.empty(1),
-                    np.empty(1), np.empty((n, 1)), np.empty((1, 1)), np.empty((n, n)),
-                    np.empty((n, n)))
-    assert not ok
+    result = ek.correct(x, P, np.ones(1), H, np.zeros((1, 1)), np.ones(n), np.empty(1),
+                        np.empty(1), np.empty((n, 1)), np.empty((1, 1)), np.empty((n, n)),
+                        np.empty((n, n)), np.inf)
+    assert result == ek.NOT_POSITIVE_DEFINITE
     assert np.all(x == 1.0) and np.all(P == 0.0)
     with pytest.raises(ValueError, match="not positive definite"):
         correct(x, P, np.ones(1), H, np.zeros((1, 1)))
     with pytest.raises(ValueError, match="need"):
         correct(x, P, np.ones(2), H, np.zeros((1, 1)))
+
+
+def test_innovation_gate_rejects_above_the_nis_threshold_and_leaves_x_and_p(rng):
+    """NIS = nu^T S^-1 nu computed with NumPy; the gate just below it rejects (x, P untouched,
+    the standardized innovation still returned), just above it applies the update."""
+    n, m = 16, 6
+    A = rng.standard_normal((n, n))
+    P = A @ A.T + n * np.eye(n)
+    H = rng.standard_normal((m, n))
+    R = np.diag(rng.uniform(1.0, 4.0, m))
+    z = 3.0 * rng.standard_normal(m)
+    nu = z  # x = 0
+    nis = float(nu @ np.linalg.solve(H @ P @ H.T + R, nu))
+
+    def run(gate):
+        x, Pc, nu_std = np.zeros(n), P.copy(), np.empty(m)
+        result = ek.correct(x, Pc, z, H, R, np.ones(n), nu_std, np.empty(m), np.empty((n, m)),
+                            np.empty((m, m)), np.empty((n, n)), np.empty((n, n)), gate)
+        return result, x, Pc, nu_std
+
+    result, x, Pc, nu_std = run(nis * (1 - 1e-9))
+    assert result == ek.REJECTED
+    assert np.all(x == 0.0) and np.array_equal(Pc, P)
+    assert np.sum(nu_std**2) == pytest.approx(nis, rel=1e-12)
+    result, x, Pc, _ = run(nis * (1 + 1e-9))
+    assert result == ek.APPLIED and np.any(x != 0.0)
 
 
 @pytest.mark.parametrize("n", [16, 28])

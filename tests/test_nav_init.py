@@ -122,7 +122,7 @@ def test_the_calibration_reading_is_not_used_again_as_a_measurement(flight):
     late = dataclasses.replace(baro, time_s=baro.time_s + 0.05)  # first reading after t0
     fixes = make_fixes(flight.truth, flight.events, GpsConfig(), np.random.default_rng(0))
     sigmas = ImuErrorSigmas.perfect()
-    packed = _pack(flight.imu, fixes, late, NavConfig(), sigmas)
+    packed = _pack(flight.imu, fixes, late, NavConfig(), sigmas, None)
     assert not packed.baro_keep[0] and packed.baro_keep[1:-1].all()
     init = initial_state(flight.truth, flight.imu, late, NavConfig(), sigmas)
     assert init.baro_offset_m == pytest.approx(late.pressure_altitude_m[0] - flight.truth.alt_m[5],

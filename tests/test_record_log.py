@@ -152,7 +152,11 @@ def test_truncated_file_gives_a_clear_error_and_the_whole_chunks(flight, written
 
 def test_a_damaged_chunk_is_skipped_and_named(flight, written, tmp_path):
     data = bytearray(written.read_bytes())
-    middle = len(data) // 2
+    with written.open("rb") as fh:  # the chunk nearest the file's middle, as the stock reader
+        chunks = make_reader(fh).get_summary().chunk_indexes  # indexes them
+    chunk = min(chunks, key=lambda c: abs(c.chunk_start_offset + c.chunk_length // 2
+                                          - len(data) // 2))
+    middle = chunk.chunk_start_offset + chunk.chunk_length // 2
     data[middle:middle + 16] = bytes(16)
     damaged = tmp_path / "damaged.mcap"
     damaged.write_bytes(bytes(data))

@@ -115,6 +115,7 @@ def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
                 "/nav/state": len(flight.nav), "/nav/fix": fixes,
                 "/nav/error": len(flight.nav), "/nav/filter": len(flight.nav),
                 "/nav/innovation": len(flight.nav.innovation_time_s),
+                "/nav/integrity": len(flight.nav),
                 "/events": len(flight.events) + 2}
     assert summary["iter_counts"] == expected
     assert summary["stat_counts"] == expected
@@ -190,6 +191,23 @@ def test_gps_fix_has_the_fixes_and_their_enu_covariance(stock):
     texts = summary["texts"]["/events"]
     assert "gps_withheld" in texts and "gps_restored" in texts
     assert not ((gps.time_s > start) & (gps.time_s < end)).any()
+
+
+def test_nav_integrity_decodes_to_the_protection_levels_and_flags(stock):
+    """HPL = K_H d_major with K_H = sqrt(-2 ln 1e-7) and d_major the larger of the synthetic
+    nav's north/east sigmas (its covariance is diagonal), HPE its horizontal error; the flags
+    as 0/1 doubles as the Stanford regions define them."""
+    flight, _, arrays, _ = stock
+    nav, hal = flight.nav, 555.6
+    hpl = np.sqrt(-2.0 * np.log(1e-7)) * np.maximum(nav.sigma_r_n[:, 0], nav.sigma_r_n[:, 1])
+    np.testing.assert_allclose(arrays["/nav/integrity:hpl_m"], hpl, rtol=1e-12)
+    np.testing.assert_array_equal(arrays["/nav/integrity:time_s"], nav.time_s)
+    hpe = arrays["/nav/integrity:hpe_m"]
+    np.testing.assert_array_equal(hpe, arrays["/nav/error:horizontal_m"])
+    np.testing.assert_array_equal(arrays["/nav/integrity:misleading"], (hpe > hpl) * 1.0)
+    np.testing.assert_array_equal(arrays["/nav/integrity:hazardous"],
+                                  ((hpe > hal) & (hpl <= hal)) * 1.0)
+    assert (arrays["/nav/integrity:hal_m"] == hal).all()
 
 
 def test_nav_channels_match_the_solution_and_its_error(stock):

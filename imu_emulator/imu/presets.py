@@ -84,3 +84,10 @@ PRESETS: dict[str, dict] = {
     "tactical": {**_TACTICAL, **_FLOAT32_WORDS},
     "consumer-mems": {**_CONSUMER_MEMS, **_FLOAT32_WORDS},
 }
+
+# What each preset's datasheet publishes, the navigator's default belief (``[nav.assumed_imu]``
+# preset "datasheet"): the paper's classes are defined by the cross-axis misalignment that
+# their datasheets omit ("manufacturers' specifications ... do not address" it, Farrell et al.
+# 1999), so they publish nothing beyond perfect; the real units' presets are their datasheets.
+DATASHEETS: dict[str, dict] = {
+    name: ({} if name.startswith("paper-") else preset) for name, preset in PRESETS.items()}

@@ -97,7 +97,8 @@ def outage_summary(state, rows, truth_r_e, C_en_rows, end_row, out):
 @njit(cache=True, parallel=True)
 def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta,
                        dv, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z,
-                       baro_r, cov_dt, out_idx, units, float32_words, rows, truth_r_e,
+                       baro_r, cov_dt, out_idx, nis_gate, reset_idx, reset_state, units,
+                       float32_words, rows, truth_r_e,
                        C_en_rows, end_row, chunks, out):
     """Navigate each run (:func:`imu_emulator.nav._kernels.navigate_run`, arguments as
     :func:`~imu_emulator.nav._kernels.navigate_runs` with one s0, aux0, gps_z and baro_z
@@ -120,6 +121,7 @@ def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_i
         cov_r = np.empty((m, 3, 3))
         gps_used = np.empty(m, dtype=np.bool_)
         innov = np.empty((gps_z.shape[0], 6))
+        applied = np.empty(gps_z.shape[0], dtype=np.bool_)
         th_r = np.empty((N if units is not None else 0, 3))
         dv_r = np.empty_like(th_r)
         for r in range(c * runs // chunks, (c + 1) * runs // chunks):
@@ -129,11 +131,12 @@ def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_i
                                 False, float32_words, th_r, dv_r)
                 navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
                              th_r, dv_r, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx,
-                             baro_tau, baro_z, baro_r, cov_dt, out_idx, state, aux, p_diag,
-                             cov_r, gps_used, innov)
+                             baro_tau, baro_z, baro_r, cov_dt, out_idx, nis_gate, reset_idx,
+                             reset_state, state, aux, p_diag, cov_r, gps_used, innov, applied)
             else:
                 navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
                              dtheta[r], dv[r], gps_idx, gps_tau, gps_z, gps_r, lever_b,
-                             baro_idx, baro_tau, baro_z, baro_r, cov_dt, out_idx, state, aux,
-                             p_diag, cov_r, gps_used, innov)
+                             baro_idx, baro_tau, baro_z, baro_r, cov_dt, out_idx, nis_gate,
+                             reset_idx, reset_state, state, aux, p_diag, cov_r, gps_used,
+                             innov, applied)
             outage_summary(state, rows, truth_r_e, C_en_rows, end_row, out[r])

@@ -48,7 +48,13 @@ from imu_emulator.nav import (
     initial_state,
     make_baro,
 )
-from imu_emulator.nav.navigator import batch_kernel_inputs, output_indices
+from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR
+from imu_emulator.nav.navigator import (
+    OUT_IDX_ARG,
+    batch_kernel_inputs,
+    coast_reset,
+    output_indices,
+)
 from imu_emulator.record.nav_error import interpolation_weights
 from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
@@ -80,6 +86,8 @@ class Shared:
     end_row : index in ``rows`` of the last row at or before the outage end.
     window_s : (2,) the outage start and end, s.
     truth_r_e : (w, 3) true ECEF position at the rows, m; C_en_rows (w, 3, 3) its NED frame.
+    coast : (sample, state) of ``nav.coast_start`` (:func:`imu_emulator.nav.navigator.
+        coast_reset`).
     """
 
     scenario: Scenario
@@ -97,6 +105,7 @@ class Shared:
     window_s: np.ndarray
     truth_r_e: np.ndarray
     C_en_rows: np.ndarray
+    coast: tuple[int, np.ndarray]
 
     @property
     def float32_words(self) -> bool:
@@ -144,7 +153,8 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
     ideal = ideal_increments(truth, s.imu.rate_hz)
     gnss = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
     baro = make_baro(truth, s.baro, stage_rng(s.seed, "baro"))
-    sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(rms_imu_config(s.imu, population)))
+    sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(rms_imu_config(
+        s.imu, population))).with_floor(NAVIGATION_GRADE_FLOOR)
     init = initial_state(truth, ideal, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     t0 = float(ideal.time_s[0] - ideal.dt_s[0])
     out_time_s = ideal.time_s[output_indices(ideal.time_s, s.nav.output_hz, t0)]
@@ -160,7 +170,8 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
                   noise_model=_noise_only(ImuModel.from_config(s.imu)),
                   imu_seed=stage_seed(s.seed, "imu"), use_filter=bool(use_filter),
                   out_time_s=out_time_s, rows=rows, end_row=end_row, window_s=window,
-                  truth_r_e=stack3(geodetic_to_ecef(lat, lon, alt)), C_en_rows=C_en(lat, lon))
+                  truth_r_e=stack3(geodetic_to_ecef(lat, lon, alt)), C_en_rows=C_en(lat, lon),
+                  coast=coast_reset(ideal, gnss, s.nav, truth))
 
 
 def runs_per_batch(shared: Shared, memory_mb: float) -> int:
@@ -261,8 +272,8 @@ def navigate_and_summarize(shared: Shared, runs: np.ndarray, models: list[ImuMod
         imu, units = batch_imu(shared, runs, models, out), None
     args = list(batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
                                     shared.scenario.nav, shared.sigmas,
-                                    use_filter=shared.use_filter))
-    if not np.array_equal(imu.time_s[args[-1]], shared.out_time_s):
+                                    use_filter=shared.use_filter, coast=shared.coast))
+    if not np.array_equal(imu.time_s[args[OUT_IDX_ARG]], shared.out_time_s):
         raise ValueError("navigator output times differ from the prepared ones")
     for i in SHARED_RUN_ARGS:  # the one initial state, GPS and baro draw of every run
         args[i] = args[i][0]

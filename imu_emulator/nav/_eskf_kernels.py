@@ -316,9 +316,15 @@ def gps_model(s, C, Kg, w_ib_b, lever_b, n_imu, h_pred, H):
                 H[3 + i, MG + m] = H[3 + i, BG + r] * w_ib_b[c]
 
 
+APPLIED, REJECTED, NOT_POSITIVE_DEFINITE = 0, 1, 2  # results of correct
+
+
 @njit(cache=True)
-def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work_nn, work_nn2):
-    """Kalman correction in Joseph form with a Cholesky solve (pyins ``correct`` style).
+def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work_nn, work_nn2,
+            nis_max):
+    """Kalman correction in Joseph form with a Cholesky solve (pyins ``correct`` style),
+    gated by the innovation test NIS = nu^T S^-1 nu = |nu_std|^2 <= ``nis_max`` (chi-square
+    with m degrees of freedom for a consistent filter, Bar-Shalom et al. 2001 sec. 5.4).
 
     x += K (z - H x); P <- (I - K H) P (I - K H)^T + K R K^T; ``nu_std`` (m,) receives the
     standardized innovation L^-1 (z - H x) with S = H P H^T + R = L L^T.
@@ -331,7 +337,8 @@ def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work
     receives K,
     work_mm (m, m) receives L, work_m (m,) the raw innovation, work_nn and work_nn2 are (n, m)
     or larger scratch.
-    Returns False (and leaves x, P untouched) if S is not positive definite.
+    Returns APPLIED; REJECTED (``nu_std`` filled, x and P untouched) if NIS > ``nis_max``;
+    NOT_POSITIVE_DEFINITE (x, P untouched) if S is not positive definite.
     """
     n, m = P.shape[0], z.shape[0]
     PHt = work_nm
@@ -354,7 +361,7 @@ def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if d <= 0.0:
-            return False
+            return NOT_POSITIVE_DEFINITE
         L[j, j] = np.sqrt(d)
         for i in range(j + 1, m):
             acc = L[i, j]
@@ -374,6 +381,11 @@ def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work
         for k in range(i):
             acc -= L[i, k] * nu_std[k]
         nu_std[i] = acc / L[i, i]
+    nis = 0.0
+    for i in range(m):
+        nis += nu_std[i] * nu_std[i]
+    if nis > nis_max:
+        return REJECTED
     U_t = work_nn
     for i in range(n):
         for j in range(m):
@@ -414,7 +426,7 @@ def correct(x, P, z, H, R_cov, gain_mask, nu_std, work_m, work_nm, work_mm, work
                 acc += G[i, a] * G[j, a] - K[i, a] * U_t[j, a] - U_t[i, a] * K[j, a]
             P[i, j] = acc
             P[j, i] = acc
-    return True
+    return APPLIED
 
 
 @njit(cache=True)

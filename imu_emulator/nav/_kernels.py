@@ -14,8 +14,10 @@ from numba import njit, prange
 
 from imu_emulator.earth import radii_of_curvature
 from imu_emulator.nav._eskf_kernels import (
+    APPLIED,
     AUX_OFFSET,
     BA,
+    NOT_POSITIVE_DEFINITE,
     R,
     V,
     accumulate_body_terms,
@@ -48,8 +50,8 @@ def _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, n_imu, q_diag, arw2, v
 @njit(cache=True)
 def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta, dv,
                  gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z, baro_r,
-                 cov_dt, out_idx, out_state, out_aux, out_P, out_cov_r, out_gps_used,
-                 out_innov):
+                 cov_dt, out_idx, nis_gate, reset_idx, reset_state, out_state, out_aux, out_P,
+                 out_cov_r, out_gps_used, out_innov, out_gps_applied):
     """Navigate one run.
 
     Parameters
@@ -65,9 +67,14 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
         time that is, s; gps_z : (k, 6) lat, lon, alt, v_N, v_E, v_D; gps_r : (6,) variances.
     baro_idx, baro_tau, baro_z (kb,) likewise, baro_r its variance, m^2.
     cov_dt : covariance propagation interval, s. out_idx : (m,) samples whose end is output.
+    nis_gate : a GPS update whose NIS exceeds it is rejected (not applied; inf: none is).
+    reset_idx : sample at whose end the nominal state is set to ``reset_state`` (10,) and the
+        sensor-error estimates to zero (the paper's perfect calibration at the coast start);
+        -1 for none.
     out_state (m, 10), out_aux (m, 19), out_P (m, n) diagonal of P, out_cov_r (m, 3, 3) its
     position block, out_gps_used (m,) bool,
-    out_innov (k, 6) standardized GPS innovations (NaN if the fix was rejected).
+    out_innov (k, 6) standardized GPS innovations (NaN if S was not positive definite),
+    out_gps_applied (k,) bool, the fix passed the innovation test and was applied.
     """
     n = P0.shape[0]
     s = s0.copy()
@@ -126,6 +133,10 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
             prev[3:] = dvc
         v_before[:] = s[3:6]
         strapdown_step(s, prev, th, dvc, dt, C, dv_n)
+        if k == reset_idx:
+            s[:] = reset_state
+            aux[:AUX_OFFSET] = 0.0
+            compensation(aux, Kg, Ka)
         gps_now = gi < n_gps and gps_idx[gi] == k
         baro_now = bi < n_baro and baro_idx[bi] == k
         out_now = oi < n_out and out_idx[oi] == k
@@ -156,6 +167,7 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
                             + (s[3 + i] - v_before[i]) / dt * tau
                     Rm = R_gps
                     mask = all_states
+                    gate = nis_gate
                 else:
                     m = 1
                     # pressure altitude = h + offset (+ noise); h at the reading time
@@ -165,14 +177,17 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
                     H[0, n_imu] = 1.0
                     Rm = R_baro
                     mask = vertical
-                ok = correct(dx, P, z[:m], H[:m], Rm, mask, nu[:m], work6[:m], Kn6[:, :m],
-                             L6[:m, :m], T, T2)
+                    gate = np.inf
+                result = correct(dx, P, z[:m], H[:m], Rm, mask, nu[:m], work6[:m], Kn6[:, :m],
+                                 L6[:m, :m], T, T2, gate)
+                ok = result == APPLIED
                 if ok:
                     inject(s, aux, dx, n_imu, work9, work10)
                     corrected = True
                 if gps_now:
                     for i in range(6):
-                        out_innov[gi, i] = nu[i] if ok else np.nan
+                        out_innov[gi, i] = np.nan if result == NOT_POSITIVE_DEFINITE else nu[i]
+                    out_gps_applied[gi] = ok
                     gps_since_output = True
                     gi += 1
                 else:
@@ -195,13 +210,14 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
 @njit(cache=True, parallel=True)
 def navigate_runs(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta, dv,
                   gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z, baro_r,
-                  cov_dt, out_idx, out_state, out_aux, out_P, out_cov_r, out_gps_used,
-                  out_innov):
+                  cov_dt, out_idx, nis_gate, reset_idx, reset_state, out_state, out_aux,
+                  out_P, out_cov_r, out_gps_used, out_innov, out_gps_applied):
     """:func:`navigate_run` over a leading runs axis, in parallel: s0 (runs, 10), aux0
     (runs, 19), dtheta and dv (runs, N, 3), gps_z (runs, k, 6), baro_z (runs, kb) and every
     output with a leading runs axis; the rest is shared."""
     for r in prange(dtheta.shape[0]):
         navigate_run(s0[r], aux0[r], P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
                      dtheta[r], dv[r], gps_idx, gps_tau, gps_z[r], gps_r, lever_b, baro_idx,
-                     baro_tau, baro_z[r], baro_r, cov_dt, out_idx, out_state[r], out_aux[r],
-                     out_P[r], out_cov_r[r], out_gps_used[r], out_innov[r])
+                     baro_tau, baro_z[r], baro_r, cov_dt, out_idx, nis_gate, reset_idx,
+                     reset_state, out_state[r], out_aux[r], out_P[r], out_cov_r[r],
+                     out_gps_used[r], out_innov[r], out_gps_applied[r])

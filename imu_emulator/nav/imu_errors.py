@@ -6,12 +6,23 @@ sigma sqrt(b^2 + s^2); the Gauss-Markov bias (correlation time tau) and the rate
 drive a random-walk bias state with PSD 2 s^2 / tau + rrw^2 (the Gauss-Markov process's
 short-term growth, Groves 2013 eq. 14.84 with tau much longer than the update interval);
 scale factors and misalignments are random constants of the model's size.
+
+Process-noise floor (:data:`NAVIGATION_GRADE_FLOOR`, :meth:`ImuErrorSigmas.with_floor`): a
+belief of zero noise (the paper's classes, ``perfect``) gives zero process noise, the
+covariance never grows and GPS updates get no gain. The floor is a navigation-grade unit, the
+class the paper's units belong to ("navigation-quality", 0.01 deg/h gyros): the HG9900 figures
+of :mod:`imu_emulator.imu.presets` (ARW 0.002 deg/sqrt(h); bias 0.0035 deg/h and 25 ug as
+1-h Gauss-Markov processes, PSD 2 s^2 / tau) and, as that datasheet publishes no velocity
+random walk, 20 ug/sqrt(Hz) (assumed; the order Groves 2013 sec. 4.4.3 gives for navigation
+grade accelerometer noise).
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from imu_emulator.units import DPH_TO_RPS, DPSH_TO_RPSS, UG_TO_MPS2
 
 if TYPE_CHECKING:
     from imu_emulator.imu.model import ImuModel
@@ -57,6 +68,12 @@ class ImuErrorSigmas:
                                  "finite non-negative numbers")
             object.__setattr__(self, f.name, value)
 
+    def with_floor(self, floor: "ImuErrorSigmas") -> "ImuErrorSigmas":
+        """The noise densities (ARW, VRW, bias random walks) raised to at least ``floor``'s;
+        initial sigmas, scale factors and misalignments unchanged."""
+        return replace(self, **{name: np.maximum(getattr(self, name), getattr(floor, name))
+                                for name in NOISE_FIELDS})
+
     @classmethod
     def perfect(cls) -> "ImuErrorSigmas":
         """All zero: the filter trusts the IMU completely."""
@@ -79,3 +96,16 @@ class ImuErrorSigmas:
                    gyro_scale_factor=np.abs(g.scale_factor),
                    accel_scale_factor=np.abs(a.scale_factor),
                    gyro_misalignment=np.abs(np.asarray(g.misalignment)[off]))
+
+
+NOISE_FIELDS = ("gyro_arw", "accel_vrw", "gyro_bias_rw", "accel_bias_rw")
+"""The fields that set the filter's process noise."""
+
+_FLOOR_TAU_S = 3600.0
+NAVIGATION_GRADE_FLOOR = replace(
+    ImuErrorSigmas.perfect(),
+    gyro_arw=np.full(3, 0.002 * DPSH_TO_RPSS),
+    accel_vrw=np.full(3, 20.0 * UG_TO_MPS2),  # 20 ug/sqrt(Hz) = m/s^2/sqrt(Hz) = m/s/sqrt(s)
+    gyro_bias_rw=np.full(3, np.sqrt(2.0 / _FLOOR_TAU_S) * 0.0035 * DPH_TO_RPS),
+    accel_bias_rw=np.full(3, np.sqrt(2.0 / _FLOOR_TAU_S) * 25.0 * UG_TO_MPS2))
+"""The navigation-grade process-noise floor (module docstring)."""

@@ -35,7 +35,7 @@ def correct(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R: np.nd
                          f"R {R.shape}: need (n,), (n, n), (m,), (m, n), (m, m)")
     mask = np.ones(n) if gain_mask is None else np.asarray(gain_mask, dtype=float)
     nu = np.empty(m)
-    if not ek.correct(x, P, z, H, R, mask, nu, np.empty(m), np.empty((n, m)),
-                      np.empty((m, m)), np.empty((n, max(n, m))), np.empty((n, max(n, m)))):
+    if ek.correct(x, P, z, H, R, mask, nu, np.empty(m), np.empty((n, m)), np.empty((m, m)),
+                  np.empty((n, max(n, m))), np.empty((n, max(n, m))), np.inf) != ek.APPLIED:
         raise ValueError("correct: innovation covariance H P H^T + R is not positive definite")
     return x, P, nu

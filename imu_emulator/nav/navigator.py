@@ -6,9 +6,11 @@ the inputs, builds the initial covariance and the process noise, and unpacks the
 :class:`NavSolution`.
 """
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import chi2
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import Truth
@@ -42,6 +44,13 @@ from imu_emulator.scenario import FilterConfig, NavConfig
 from imu_emulator.units import URAD_TO_RAD
 
 R_FLOOR_M2 = 1e-6  # (1 mm)^2: keeps S positive definite for a noise-free sensor
+GPS_DOF = 6  # position and velocity of the antenna
+
+
+def nis_gate(false_alarm_probability: float) -> float:
+    """The NIS above which a GPS update is rejected: the chi-square quantile with 6 degrees of
+    freedom exceeded with ``false_alarm_probability`` by a consistent filter."""
+    return float(chi2.isf(false_alarm_probability, GPS_DOF))
 
 
 def initial_covariance(config: FilterConfig, sigmas: ImuErrorSigmas,
@@ -157,10 +166,29 @@ class _Packed:
     baro_r: float
     cov_dt: float
     out_idx: np.ndarray
+    nis_gate: float
+    reset_idx: int
+    reset_state: np.ndarray
+
+
+def coast_reset(imu: ImuSamples, gnss: GnssFixes, config: NavConfig, truth: Truth | None
+                ) -> tuple[int, np.ndarray]:
+    """(sample, nominal state) of ``nav.coast_start = "truth"``: the first IMU sample ending
+    at or after the first outage's start and the true state there; (-1, zeros) for
+    ``"filter"`` or a flight without an outage."""
+    t0 = float(imu.time_s[0] - imu.dt_s[0])
+    if config.coast_start != "truth" or len(gnss.outages) == 0:
+        return -1, np.zeros(10)
+    if truth is None:
+        raise ValueError("nav.coast_start = 'truth' needs the truth")
+    _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gnss.outages)[:1, 0], t0)
+    if idx.size == 0:
+        return -1, np.zeros(10)
+    return int(idx[0]), state_from_truth(truth, float(imu.time_s[idx[0]])).nominal()
 
 
 def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavConfig,
-          sigmas: ImuErrorSigmas) -> _Packed:
+          sigmas: ImuErrorSigmas, truth: Truth | None) -> _Packed:
     n_imu = config.filter.states
     if n_imu not in (15, 21, 27):
         raise ScenarioError(f"nav.filter.states = {n_imu}: must be one of 15, 21, 27")
@@ -171,6 +199,7 @@ def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavC
     baro_keep, baro_idx, baro_tau = _epoch_indices(imu.time_s, np.where(
         after_calibration, baro.time_s, -np.inf), t0)
     gps_r = np.maximum(np.concatenate([gnss.sigma_r_n, gnss.sigma_v_n])**2, R_FLOOR_M2)
+    reset_idx, reset_state = coast_reset(imu, gnss, config, truth)
     return _Packed(n_imu=n_imu,
                    P0=initial_covariance(config.filter, sigmas, baro.sigma_m),
                    q_diag=q_diag, arw2=arw2, vrw2=vrw2, gps_keep=gps_keep, gps_idx=gps_idx,
@@ -179,7 +208,9 @@ def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavC
                    baro_idx=baro_idx, baro_tau=baro_tau,
                    baro_r=max(baro.sigma_m**2, R_FLOOR_M2),
                    cov_dt=1.0 / config.filter.covariance_rate_hz,
-                   out_idx=output_indices(imu.time_s, config.output_hz, t0))
+                   out_idx=output_indices(imu.time_s, config.output_hz, t0),
+                   nis_gate=nis_gate(config.monitor.false_alarm_probability),
+                   reset_idx=reset_idx, reset_state=reset_state)
 
 
 def _gps_z(gnss: GnssFixes, keep: np.ndarray) -> np.ndarray:
@@ -198,11 +229,12 @@ def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: dict) -> NavSo
         sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, 6:n_imu - 9],
         sigma_extra=sigma[:, 15:n_imu], extra_names=extra_names(n_imu),
         gps_used=out["gps_used"], innovation_time_s=gnss.time_s[pk.gps_keep],
-        innovation_std=out["innov"], cov_r_n=out["cov_r"], baro_offset_m=aux[:, AUX_OFFSET],
+        innovation_std=out["innov"], gps_applied=out["gps_applied"], cov_r_n=out["cov_r"],
+        baro_offset_m=aux[:, AUX_OFFSET],
         sigma_baro_offset_m=sigma[:, n_imu])
 
 
-OUTPUT_KEYS = ("state", "aux", "P", "cov_r", "gps_used", "innov")
+OUTPUT_KEYS = ("state", "aux", "P", "cov_r", "gps_used", "innov", "gps_applied")
 
 
 def _outputs(pk: _Packed, runs: int, n_gps: int) -> dict:
@@ -210,7 +242,8 @@ def _outputs(pk: _Packed, runs: int, n_gps: int) -> dict:
     return {"state": np.zeros((runs, m, 10)), "aux": np.zeros((runs, m, AUX_SIZE)),
             "P": np.zeros((runs, m, n)), "cov_r": np.zeros((runs, m, 3, 3)),
             "gps_used": np.zeros((runs, m), dtype=np.bool_),
-            "innov": np.full((runs, n_gps, 6), np.nan)}
+            "innov": np.full((runs, n_gps, 6), np.nan),
+            "gps_applied": np.zeros((runs, n_gps), dtype=np.bool_)}
 
 
 def _check_imu(imu: ImuSamples, batch: bool) -> None:
@@ -222,8 +255,8 @@ def _check_imu(imu: ImuSamples, batch: bool) -> None:
 
 
 def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: NavState,
-             config: NavConfig, sigmas: ImuErrorSigmas, *, use_filter: bool = True
-             ) -> NavSolution:
+             config: NavConfig, sigmas: ImuErrorSigmas, *, use_filter: bool = True,
+             truth: Truth | None = None) -> NavSolution:
     """Navigate one IMU record.
 
     Parameters
@@ -236,6 +269,7 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     sigmas : the filter's IMU error assumptions (:meth:`ImuErrorSigmas.from_model`).
     use_filter : False mechanizes free-inertial (no covariance, no updates; sigmas are then
         those of P0 and meaningless).
+    truth : the flown truth, needed by ``nav.coast_start = "truth"`` (:func:`coast_reset`).
 
     Returns
     -------
@@ -243,12 +277,14 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     """
     _check_imu(imu, batch=False)
     return navigate_batch(ImuSamples(imu.time_s, imu.dt_s, imu.dtheta_b[None], imu.dv_b[None]),
-                          [gnss], [baro], [init], config, sigmas, use_filter=use_filter)[0]
+                          [gnss], [baro], [init], config, sigmas, use_filter=use_filter,
+                          truth=truth)[0]
 
 
 def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                   init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas,
-                  use_filter: bool) -> tuple[_Packed, list[GnssFixes], tuple]:
+                  use_filter: bool, truth: Truth | None
+                  ) -> tuple[_Packed, list[GnssFixes], tuple]:
     """(packed, gnss per run, the kernel arguments before its outputs) of a batch."""
     _check_imu(imu, batch=True)
     runs = imu.dtheta_b.shape[0]
@@ -263,7 +299,7 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
         if not (np.array_equal(g.time_s, gnss[0].time_s)
                 and np.array_equal(b.time_s, baro[0].time_s)):
             raise ValueError("navigate_batch: every run needs the same GPS and baro epochs")
-    pk = _pack(imu, gnss[0], baro[0], config, sigmas)
+    pk = _pack(imu, gnss[0], baro[0], config, sigmas, truth)
     gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gnss]).reshape(
         runs, -1, 6))
     baro_z = np.ascontiguousarray(np.stack([b.pressure_altitude_m[pk.baro_keep] for b in baro]))
@@ -273,32 +309,38 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
             np.ascontiguousarray(imu.dtheta_b, dtype=float),
             np.ascontiguousarray(imu.dv_b, dtype=float), pk.gps_idx, pk.gps_tau, gps_z,
             pk.gps_r, pk.lever_b, pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r, pk.cov_dt,
-            pk.out_idx)
+            pk.out_idx, pk.nis_gate, pk.reset_idx, pk.reset_state)
     return pk, gnss, args
 
 
 RUN_AXIS_ARGS = (0, 1, 9, 10, 13, 18)  # kernel arguments with a leading runs axis
+OUT_IDX_ARG = 21  # position of out_idx among the kernel arguments
 
 
 def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                         init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
-                        use_filter: bool = True) -> tuple:
-    """The arguments of :func:`._kernels.navigate_runs` before its outputs (s0 .. out_idx),
-    for callers that reduce each run's output in their own kernel; as
-    :func:`navigate_batch`."""
-    return _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter)[2]
+                        use_filter: bool = True,
+                        coast: tuple[int, np.ndarray] = (-1, np.zeros(10))) -> tuple:
+    """The arguments of :func:`._kernels.navigate_runs` before its outputs (s0 ..
+    reset_state), for callers that reduce each run's output in their own kernel; as
+    :func:`navigate_batch`, with the coast start's (sample, state) of :func:`coast_reset`
+    given instead of the truth."""
+    args = _batch_inputs(imu, gnss, baro, init, dataclasses.replace(config, coast_start="filter"),
+                         sigmas, use_filter, None)[2]
+    return (*args[:-2], *coast)
 
 
 def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                    init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
-                   use_filter: bool = True) -> list[NavSolution]:
+                   use_filter: bool = True, truth: Truth | None = None) -> list[NavSolution]:
     """Navigate a batch of realizations over one flight, in parallel (numba ``prange``).
 
     ``imu`` holds (runs, n, 3) increments; ``gnss``, ``baro`` and ``init`` one entry per run
     (a single entry is shared by every run). GPS and baro epochs must be the same in every
-    run (their values may differ). Returns one NavSolution per run.
+    run (their values may differ). ``truth`` as :func:`navigate`. Returns one NavSolution per
+    run.
     """
-    pk, gnss, args = _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter)
+    pk, gnss, args = _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter, truth)
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile

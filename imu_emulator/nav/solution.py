@@ -24,7 +24,9 @@ class NavSolution:
         m = 0, 6 or 12; ``sigma_extra`` their 1-sigma. ``extra_names`` names the columns.
     gps_used : (n,) bool, a GPS fix was applied since the previous output row.
     innovation_time_s : (k,) times of GPS updates; ``innovation_std`` (k, 6) standardized
-        innovations (position NED, velocity NED) for consistency checks.
+        innovations (position NED, velocity NED) for consistency checks; ``gps_applied`` (k,)
+        bool, the update passed the innovation test and was applied (empty (0,) when a
+        producer does not have it).
     cov_r_n : (n, 3, 3) filter position-error covariance N/E/D, m^2 (for NEES); empty (0,)
         when a producer does not have it.
     baro_offset_m : (n,) estimated pressure altitude minus geodetic height, m;
@@ -50,6 +52,7 @@ class NavSolution:
     gps_used: np.ndarray
     innovation_time_s: np.ndarray
     innovation_std: np.ndarray
+    gps_applied: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=bool))
     cov_r_n: np.ndarray = field(default_factory=lambda: np.empty(0))
     baro_offset_m: np.ndarray = field(default_factory=lambda: np.empty(0))
     sigma_baro_offset_m: np.ndarray = field(default_factory=lambda: np.empty(0))

@@ -19,9 +19,18 @@ carrying the partial ``Log``, for a truncated or damaged file) and ``info(path) 
 from .nav_error import nav_error
 from .reader import Log, PartialLogError, info, load
 from .timebase import epoch_ns, log_time_ns
-from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
+from .tracks import (
+    ErrorTrack,
+    FilterTrack,
+    FixTrack,
+    ImuTrack,
+    InnovationTrack,
+    IntegrityTrack,
+    StateTrack,
+)
 from .writer import LogWriter, package_versions
 
 __all__ = ["LogWriter", "package_versions", "load", "info", "Log", "PartialLogError",
            "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack", "FilterTrack",
-           "FixTrack", "ImuTrack", "InnovationTrack"]
+           "FixTrack", "ImuTrack", "InnovationTrack",
+           "IntegrityTrack"]

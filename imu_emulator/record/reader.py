@@ -21,7 +21,15 @@ from . import payloads, tracks
 from .container import ChannelData, Scan, scan
 from .schemas import TRACK_MESSAGES
 from .timebase import epoch_ns, time_s_of
-from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
+from .tracks import (
+    ErrorTrack,
+    FilterTrack,
+    FixTrack,
+    ImuTrack,
+    InnovationTrack,
+    IntegrityTrack,
+    StateTrack,
+)
 
 TRACK_TOPICS: dict[str, tuple[str, str]] = {
     "/truth/state": ("truth_state", "NavState"),
@@ -29,6 +37,7 @@ TRACK_TOPICS: dict[str, tuple[str, str]] = {
     "/nav/error": ("nav_error", "NavError"),
     "/nav/filter": ("nav_filter", "NavFilter"),
     "/nav/innovation": ("nav_innovation", "NavInnovation"),
+    "/nav/integrity": ("nav_integrity", "NavIntegrity"),
 }
 """Topic -> (Log attribute, imu_emulator message) of the project's own channels."""
 
@@ -52,6 +61,7 @@ class Log:
     imu : every sample of ``/imu``, as the IMU stage's value.
     gps : ``/gps/fix`` rows.
     nav_error, nav_filter, nav_innovation : ``/nav/error``, ``/nav/filter``, ``/nav/innovation``.
+    nav_integrity : ``/nav/integrity``.
     events : ``/events`` in time order (times to the nanosecond of the log time).
     scenario_toml, seed, epoch_utc, versions : the ``scenario`` and ``versions`` metadata.
     message_counts : topic -> messages read, for every channel of the file.
@@ -64,6 +74,7 @@ class Log:
     nav_filter: FilterTrack
     nav_error: ErrorTrack
     nav_innovation: InnovationTrack
+    nav_integrity: IntegrityTrack
     events: tuple[FlightEvent, ...]
     scenario_toml: str
     seed: int | None

@@ -25,6 +25,7 @@ from .tracks import (
     FilterTrack,
     ImuTrack,
     InnovationTrack,
+    IntegrityTrack,
     StateTrack,
     double_fields,
 )
@@ -37,6 +38,7 @@ TRACK_MESSAGES: dict[str, type] = {
     "ImuSamples": ImuTrack,
     "NavInnovation": InnovationTrack,
     "NavFilter": FilterTrack,
+    "NavIntegrity": IntegrityTrack,
 }
 """Message name -> the track dataclass whose fields it carries."""
 

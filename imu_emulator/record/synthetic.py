@@ -15,8 +15,10 @@ import numpy as np
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
 from ..imu.samples import ImuSamples
+from ..nav.integrity import IntegrityEpochs, integrity_epochs
 from ..nav.solution import NavSolution
 from ..rotations import euler_to_quat_stack
+from .tracks import ErrorTrack
 from .writer import LogWriter, package_versions
 
 FIX_LAT_RAD, FIX_LON_RAD = np.deg2rad(40.0), np.deg2rad(-105.0)
@@ -143,5 +145,15 @@ def write_log(path: str | Path, f: Flight, *, seed: int = 0, **writer_options) -
         log.write_events(f.events)
         log.write_imu(f.imu)
         log.write_gps(f.gps)
-        log.write_nav(f.nav, f.truth, fix_lat_rad=FIX_LAT_RAD, fix_lon_rad=FIX_LON_RAD,
-                      inbound_course_rad=f.inbound_course_rad)
+        error = log.write_nav(f.nav, f.truth, fix_lat_rad=FIX_LAT_RAD, fix_lon_rad=FIX_LON_RAD,
+                              inbound_course_rad=f.inbound_course_rad)
+        log.write_integrity(integrity(f.nav, error), [])
+
+
+def integrity(nav: NavSolution, error: ErrorTrack) -> IntegrityEpochs:
+    """The synthetic nav's integrity epochs: its covariance diagonal from ``sigma_r_n``, risk
+    1e-7, NPA alert limit 555.6 m, VAL 50 m."""
+    cov = np.zeros((len(nav), 3, 3))
+    cov[:, [0, 1, 2], [0, 1, 2]] = nav.sigma_r_n**2
+    return integrity_epochs(nav.time_s, cov, error.horizontal_m, error.down_m,
+                            integrity_risk=1e-7, hal_m=555.6, val_m=50.0)

@@ -131,6 +131,25 @@ class FilterTrack(_Rows):
     extra_names: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class IntegrityTrack(_Rows):
+    """``imu_emulator.NavIntegrity`` rows (``/nav/integrity``), at the nav times: true
+    horizontal and vertical position errors (HPE, VPE), the filter's protection levels (HPL,
+    VPL, :mod:`imu_emulator.nav.integrity`), the alert limits, and the epoch's flags as 0 or 1:
+    misleading (HPE > HPL), hazardous (HPE > HAL >= HPL), unavailable (HPL > HAL)."""
+
+    time_s: np.ndarray
+    hpe_m: np.ndarray
+    hpl_m: np.ndarray
+    vpe_m: np.ndarray
+    vpl_m: np.ndarray
+    hal_m: np.ndarray
+    val_m: np.ndarray
+    misleading: np.ndarray
+    hazardous: np.ndarray
+    unavailable: np.ndarray
+
+
 FILTER_ARRAY_FIELDS = ("gps_used", "extra_states", "sigma_extra")
 """FilterTrack fields after its double fields, which are not one double per row."""
 

@@ -15,6 +15,7 @@ Channels (the log contract of issues 2 and 5)::
     /nav/error      imu_emulator.NavError    nav minus truth at the nav times
     /nav/filter     imu_emulator.NavFilter   estimated sensor errors and sigmas
     /nav/innovation imu_emulator.NavInnovation  standardized GPS innovations
+    /nav/integrity  imu_emulator.NavIntegrity   HPE, HPL, VPE, VPL, alert limits, MI/HMI flags
 
 plus metadata ``scenario`` (``toml``, ``seed``, ``epoch_utc``) and ``versions``. Every message's
 log time is its ``time_s`` on the scenario's UTC epoch (:func:`.timebase.log_time_ns`). Each
@@ -36,6 +37,7 @@ from ..errors import LogError
 from ..flight.truth import FlightEvent, Truth
 from ..gnss import GnssFixes
 from ..imu.samples import ImuSamples
+from ..nav.integrity import IntegrityEpochs
 from ..nav.solution import NavSolution
 from ..rotations import quat_to_euler_stack
 from ..units import RAD_TO_DEG
@@ -68,7 +70,8 @@ def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
              ("/nav/error", schemas.project_schema("NavError")),
              ("/nav/filter", schemas.project_schema("NavFilter")),
-             ("/nav/innovation", schemas.project_schema("NavInnovation"))]
+             ("/nav/innovation", schemas.project_schema("NavInnovation")),
+             ("/nav/integrity", schemas.project_schema("NavIntegrity"))]
     return plan
 
 
@@ -269,6 +272,21 @@ class LogWriter:
         self._fixed("/nav/innovation", payloads.track_layout("NavInnovation"), innovation,
                     t_innovation)
         return error
+
+    def write_integrity(self, epochs: IntegrityEpochs, alarms: Iterable[tuple[float, str]]
+                        ) -> None:
+        """``/nav/integrity`` rows of ``epochs`` and an ``alarm:<kind>`` event at each
+        (time_s, kind) of ``alarms`` (the navigator's monitor)."""
+        n = len(epochs.time_s)
+        columns = {"time_s": epochs.time_s, "hpe_m": epochs.hpe_m, "hpl_m": epochs.hpl_m,
+                   "vpe_m": epochs.vpe_m, "vpl_m": epochs.vpl_m,
+                   "hal_m": np.full(n, epochs.hal_m), "val_m": np.full(n, epochs.val_m),
+                   "misleading": epochs.misleading.astype(float),
+                   "hazardous": epochs.hazardous.astype(float),
+                   "unavailable": epochs.unavailable.astype(float)}
+        self._fixed("/nav/integrity", payloads.track_layout("NavIntegrity"), columns,
+                    np.asarray(epochs.time_s, np.float64))
+        self._events([(float(t), f"alarm:{kind}", "nav") for t, kind in alarms])
 
     def write_error(self, reason: str, *, time_s: float | None = None) -> None:
         """An ``error:<reason>`` event at ``time_s`` (default: the latest time written)."""
