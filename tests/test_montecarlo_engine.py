@@ -24,6 +24,7 @@ from imu_emulator.montecarlo.engine import (
 from imu_emulator.montecarlo.population import run_models
 from imu_emulator.montecarlo.statistics import exceedance
 from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate, navigate_batch
+from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR
 from imu_emulator.record import nav_error
 from imu_emulator.run import RunResult, nav_summary
 from imu_emulator.seeds import stage_rng, stage_seed
@@ -59,9 +60,11 @@ def single_run(s, flight, gyro_misalignment, accel_bias_ug, run, use_filter, fil
                   run_seed(stage_seed(s.seed, "imu"), run))
     gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
-    sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(filter_imu))
+    sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(filter_imu)).with_floor(
+        NAVIGATION_GRADE_FLOOR)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    nav = navigate(imu, gnss, baro, init, s.nav, sigmas, use_filter=use_filter)
+    nav = navigate(imu, gnss, baro, init, s.nav, sigmas, use_filter=use_filter,
+                   truth=flight.truth)
     hold = flight.hold
     error = nav_error(nav, flight.truth, fix_lat_rad=hold.fix_lat_rad,
                       fix_lon_rad=hold.fix_lon_rad, inbound_course_rad=hold.inbound_course_rad)
