@@ -31,7 +31,7 @@ from imu_emulator.flight.fdm import load_settings
 from imu_emulator.flight.plan import plan_flight, wind_vector_ne
 from imu_emulator.flight.summary import Segment
 from imu_emulator.imu.samples import ImuSamples
-from imu_emulator.record import ErrorTrack, Log, StateTrack, load
+from imu_emulator.record import ErrorTrack, IntegrityTrack, Log, StateTrack, load
 from imu_emulator.scenario import Scenario
 from imu_emulator.units import DEG_TO_RAD
 
@@ -57,6 +57,7 @@ class FlightLog:
     exit_straight_end_s : end of the straight after the hold, s (None without one).
     tas_mps : mean true airspeed flown in the hold, m/s.
     f1, f2 : roll and pitch gyro misalignment, rad.
+    integrity : ``/nav/integrity`` rows (None when the log has none).
     """
 
     path: Path | None
@@ -75,6 +76,7 @@ class FlightLog:
     tas_mps: float
     f1: float
     f2: float
+    integrity: IntegrityTrack | None = None
 
     @property
     def coast_s(self) -> tuple[float, float]:
@@ -149,7 +151,8 @@ def from_log(log: Log, path: Path | None = None) -> FlightLog:
         outages_s=outage_windows(log.events, float(log.nav_error.time_s[-1])),
         segments=tuple(hold_segments(flight_events, float(log.truth_state.time_s[-1]))),
         hold_entry_s=entry, hold_exit_s=exit_, exit_straight_end_s=straight_end, tas_mps=tas,
-        f1=float(misalignment[0][2]), f2=float(misalignment[1][2]))
+        f1=float(misalignment[0][2]), f2=float(misalignment[1][2]),
+        integrity=log.nav_integrity if len(log.nav_integrity) else None)
 
 
 def load_log(path: str | Path) -> FlightLog:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis import plots
+from analysis import integrity, plots
 from analysis.comparison import Comparison, compare
 from analysis.flightlog import FlightLog, load_log
 from imu_emulator.units import MPS_TO_KT, RAD_TO_DEG
@@ -167,6 +167,7 @@ def markdown(c: Comparison, fig2_name: str = FIG2_NAME, fig3_name: str = FIG3_NA
         f"({(legs.end_s - legs.start_s) / 60.0:.1f} min), {legs.cycles} complete cycle(s); "
         f"flown turns {legs.turn_s:.0f} s, legs {legs.tleg_s:.0f} s (means, to the model step)",
         f"- verdict against HAL {c.hal_m:.1f} m: **{verdict}** (peak {c.emulator_peak_m:.1f} m)",
+        f"- {coast_start_line(s.nav.coast_start)}",
         "",
         *end_table(c),
         "",
@@ -199,8 +200,29 @@ def markdown(c: Comparison, fig2_name: str = FIG2_NAME, fig3_name: str = FIG3_NA
         "",
         f"![Fig. 3]({fig3_name})",
         "",
+        *_integrity_section(c),
     ]
     return "\n".join(lines)
+
+
+def coast_start_line(coast_start: str) -> str:
+    """Which calibration the coast started from, and whether that makes the comparison a
+    reproduction of the paper (whose errors are all zero when GPS is withheld)."""
+    if coast_start == "truth":
+        return ("coast start: `truth` (nav state set to truth when GPS is withheld, the "
+                "paper's perfect calibration): the comparison is a reproduction of Appendix B")
+    return ("coast start: `filter` (the coast starts from the GPS-aided filter's own errors): "
+            "not a reproduction of the paper, whose errors are all zero at the coast start")
+
+
+def _integrity_section(c: Comparison) -> list[str]:
+    track = c.flog.integrity
+    if track is None:
+        return []
+    return ["## Integrity (the filter's protection level against the true error)", "",
+            *integrity.markdown_rows(track, (c.legs.start_s, c.legs.end_s)), "",
+            f"![Stanford diagram]({integrity.STANFORD_NAME})", "",
+            f"![HPL and HPE]({integrity.SERIES_NAME})", ""]
 
 
 def write_comparison(c: Comparison, out_dir: str | Path, *,
@@ -211,8 +233,15 @@ def write_comparison(c: Comparison, out_dir: str | Path, *,
     fig2, fig3, text = out / FIG2_NAME, out / FIG3_NAME, out / markdown_name
     draw_fig2(c, fig2)
     draw_fig3(c, fig3)
+    figures = [fig2, fig3]
+    if c.flog.integrity is not None:
+        stanford, series = out / integrity.STANFORD_NAME, out / integrity.SERIES_NAME
+        integrity.draw_stanford(c.flog.integrity, stanford,
+                                title=f"{c.flog.scenario.name}: Stanford diagram, every epoch")
+        integrity.draw_series(c.flog.integrity, (c.legs.start_s, c.legs.end_s), series)
+        figures += [stanford, series]
     text.write_text(markdown(c))
-    return [fig2, fig3, text]
+    return [*figures, text]
 
 
 def write_report(log: str | Path | FlightLog, out_dir: str | Path, *,

@@ -74,9 +74,10 @@ def test_errors_are_the_records_nav_error(short_run):
 def test_report_tables_the_logs_numbers_and_draws_them(short_run, tmp_path):
     _, flog = short_run
     paths = write_report(flog.path, tmp_path / "report")
-    assert [p.name for p in paths] == ["fig2.png", "fig3.png", "report.md"]
-    assert all(p.read_bytes()[:8] == PNG_MAGIC for p in paths[:2])
-    text = paths[2].read_text()
+    assert [p.name for p in paths] == ["fig2.png", "fig3.png", "stanford.png", "integrity.png",
+                                       "report.md"]
+    assert all(p.read_bytes()[:8] == PNG_MAGIC for p in paths[:4])
+    text = paths[4].read_text()
     c = compare(flog)
     err = flog.errors
     k = int(np.searchsorted(err.time_s, c.legs.end_s, side="right")) - 1  # summary.json's row

@@ -75,6 +75,6 @@ def test_each_coast_shape_gets_its_closed_form(run):
 def test_docs_are_the_default_scenarios_report(run):
     _, out, _, _ = run
     docs = out / "docs"
-    assert sorted(p.name for p in docs.iterdir()) == ["fig2.png", "fig3.png",
-                                                      "paper_comparison.md"]
+    assert sorted(p.name for p in docs.iterdir()) == ["fig2.png", "fig3.png", "integrity.png",
+                                                      "paper_comparison.md", "stanford.png"]
     assert (docs / "paper_comparison.md").read_text().startswith("# default: racetrack hold")

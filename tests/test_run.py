@@ -202,5 +202,14 @@ def test_replay_save_and_run_rerun_write_the_same_recording_content(short_run, t
 def test_report_command_writes_the_figures_and_table(short_run, tmp_path, capsys):
     assert main(["report", str(short_run / "short.mcap"), "--out", str(tmp_path)]) == 0
     written = capsys.readouterr().out.split()
-    assert [Path(p).name for p in written] == ["fig2.png", "fig3.png", "report.md"]
+    assert [Path(p).name for p in written] == ["fig2.png", "fig3.png", "stanford.png",
+                                               "integrity.png", "report.md"]
     assert all(Path(p).stat().st_size > 0 for p in written)
+    # the integrity table is the run's summary: coast and whole-run epoch counts
+    block = json.loads((short_run / "short.summary.json").read_text())["integrity"]
+    text = (tmp_path / "report.md").read_text()
+    assert (f"| coast | {block['coast_epochs']} | {block['coast_mi_epochs']} | "
+            f"{block['coast_hmi_epochs']} |") in text
+    assert f"| whole run | {block['epochs']} | {block['mi_epochs']} |" in text
+    assert f"{block['coast_availability_s']:.1f} s." in text
+    assert "coast start: `" in text

@@ -1,0 +1,103 @@
+"""The log's integrity epochs (``/nav/integrity``) as the report shows them: the Stanford
+diagram (a 2-D histogram of HPE against HPL on log axes, the alert limit's lines and the four
+regions of Tossaint et al. 2007, "The Stanford - ESA integrity diagram", ION GNSS), the
+HPL / HPE series through the coast, and a Markdown table of the epoch counts.
+
+Regions: normal (HPE <= HPL <= HAL), misleading information (MI: HPE > HPL, both under HAL),
+hazardously misleading information (HMI: HPE > HAL >= HPL), unavailable (HPL > HAL).
+"""
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from imu_emulator.nav.integrity import IntegrityEpochs, availability_s
+from imu_emulator.record import IntegrityTrack
+
+STANFORD_NAME, SERIES_NAME = "stanford.png", "integrity.png"
+BINS = 120  # per log axis
+FLOOR_M = 0.1  # the diagram's lower bound (log axes)
+
+
+def _coast(track: IntegrityTrack, window_s: tuple[float, float]) -> np.ndarray:
+    return (track.time_s >= window_s[0]) & (track.time_s <= window_s[1])
+
+
+def draw_stanford(track: IntegrityTrack, out_png: Path, *, title: str) -> Figure:
+    """2-D histogram of (HPL, HPE) over every epoch, log axes, HAL lines, regions labelled."""
+    hal = float(track.hal_m[0])
+    top = max(float(np.max(track.hpl_m)), float(np.max(track.hpe_m)), hal) * 3.0
+    edges = np.geomspace(FLOOR_M, top, BINS + 1)
+    counts, _, _ = np.histogram2d(np.maximum(track.hpl_m, FLOOR_M),
+                                  np.maximum(track.hpe_m, FLOOR_M), bins=(edges, edges))
+    fig = Figure(figsize=(7.0, 6.0))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    mesh = ax.pcolormesh(edges, edges, np.ma.masked_equal(counts.T, 0), norm=LogNorm(),
+                         cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="epochs")
+    ax.plot([FLOOR_M, top], [FLOOR_M, top], "-k", lw=0.8)
+    ax.axvline(hal, color="r", lw=1)
+    ax.axhline(hal, color="r", lw=1)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(FLOOR_M, top)
+    ax.set_ylim(FLOOR_M, top)
+    n = len(track)
+    low = 2.0 * FLOOR_M
+    labels = (("normal", hal / 100.0, low, (track.misleading == 0) & (track.unavailable == 0)),
+              ("MI", low, hal / 3.0, (track.misleading > 0) & (track.hazardous == 0)
+               & (track.unavailable == 0)),
+              ("HMI", low, 1.5 * hal, track.hazardous > 0),
+              ("unavailable", 1.2 * hal, low, track.unavailable > 0))
+    for name, x, y, mask in labels:  # in data coordinates, inside each region
+        ax.text(x, y, f"{name}:\n{int(np.sum(mask))} of {n}", fontsize=9, ha="left",
+                va="bottom", bbox={"facecolor": "white", "alpha": 0.7, "lw": 0})
+    ax.set_xlabel("HPL - meters")
+    ax.set_ylabel("HPE - meters")
+    ax.set_title(title)
+    fig.savefig(out_png, dpi=110)
+    return fig
+
+
+def draw_series(track: IntegrityTrack, window_s: tuple[float, float], out_png: Path) -> Figure:
+    """HPL and HPE (log axis) against time since GPS was withheld, with HAL."""
+    coast = _coast(track, window_s)
+    t = track.time_s[coast] - window_s[0]
+    fig = Figure(figsize=(8.0, 4.5))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ax.plot(t, track.hpe_m[coast], "-k", lw=1.5, label="HPE (true horizontal error)")
+    ax.plot(t, track.hpl_m[coast], "-b", lw=1.2, label="HPL (filter)")
+    ax.axhline(float(track.hal_m[0]), color="r", lw=1, label="HAL")
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=FLOOR_M)
+    ax.grid(True, which="both", lw=0.3)
+    ax.set_xlabel("Seconds since GPS was withheld")
+    ax.set_ylabel("meters")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title("Protection level through the coast")
+    fig.savefig(out_png, dpi=110)
+    return fig
+
+
+def markdown_rows(track: IntegrityTrack, window_s: tuple[float, float]) -> list[str]:
+    """The integrity section's table: epochs and their regions, in the coast and overall."""
+    coast = _coast(track, window_s)
+    hal = float(track.hal_m[0])
+    epochs = IntegrityEpochs(track.time_s, track.hpe_m, track.hpl_m, track.vpe_m, track.vpl_m,
+                             hal_m=hal, val_m=float(track.val_m[0]))
+    available_s = availability_s(epochs, *window_s)
+    rows = ["| epochs | all | MI | HMI | unavailable | max HPE (m) | max HPL (m) |",
+            "|---|---|---|---|---|---|---|"]
+    for name, mask in (("coast", coast), ("whole run", np.ones_like(coast))):
+        rows.append(f"| {name} | {int(mask.sum())} | {int(track.misleading[mask].sum())} | "
+                    f"{int(track.hazardous[mask].sum())} | "
+                    f"{int(track.unavailable[mask].sum())} | {track.hpe_m[mask].max():.1f} | "
+                    f"{track.hpl_m[mask].max():.1f} |")
+    rows += ["", f"Coast availability (GPS withheld until HPL first exceeds HAL = {hal:.1f} m): "
+             f"{available_s:.1f} s."]
+    return rows
