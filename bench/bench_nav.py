@@ -16,9 +16,16 @@ Targets (issue 4): >= 1,000,000 samples/s mechanization alone, >= 200,000 sample
 issue 8's Monte Carlo targets are measured by bench_montecarlo.py on the engine's fused
 navigate-and-summarize kernel, which keeps only each run's summary.
 
+Integrity (issue target: at most 1.2x the filter): the chi-square gate runs inside the kernel
+on every GPS update (one 6-term sum each, always on); the row "15-state + protection levels"
+adds the per-epoch HPL/VPL and MI/HMI/unavailable flags of imu_emulator.nav.integrity over the
+filter's output (the true errors given), and its ratio to the 15-state row of the same run is
+printed.
+
 Run: ``.venv/bin/python bench/bench_nav.py``
 """
 
+import os
 import time
 from pathlib import Path
 
@@ -36,9 +43,12 @@ from imu_emulator.nav import (
     navigate,
     navigate_batch,
 )
+from imu_emulator.nav.integrity import integrity_epochs
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
 BATCH_RUNS = 16
+INTEGRITY_TARGET = 1.2  # filter with monitoring and protection levels / filter
+PAIRS = 7
 
 
 def _best_of(repeats: int, fn) -> tuple[float, float]:
@@ -70,7 +80,7 @@ def _numpy_pass(imu: ImuSamples) -> None:
 
 
 def main() -> None:
-    s = scenario.load(SCENARIO, ['imu.preset="perfect"'])
+    s = scenario.load(SCENARIO, ['imu.preset="perfect"', 'nav.coast_start="filter"'])
     flight = fly(s)
     imu = ideal_increments(flight.truth, s.imu.rate_hz)
     rng = np.random.default_rng(s.seed)
@@ -101,6 +111,14 @@ def main() -> None:
         (f"batch of {BATCH_RUNS}, 15-state filter", BATCH_RUNS, None,
          lambda: navigate_batch(batch, [fixes], [baro], [init], s.nav, sigmas)),
     ]
+    def with_protection_levels() -> None:
+        nav = navigate(imu, fixes, baro, init, s.nav, sigmas)
+        c = s.containment
+        integrity_epochs(nav.time_s, nav.cov_r_n, hpe_m, hpe_m, integrity_risk=c.integrity_risk,
+                         hal_m=c.hal_m, val_m=c.val_m)
+
+    hpe_m = np.zeros(len(navigate(imu, fixes, baro, init, s.nav, sigmas)))
+    timed.insert(3, ("15-state + protection levels", 1, 200_000, with_protection_levels))
     ref_rate = n / t_ref
     print(f"navigator throughput, {n} IMU samples (JSBSim default hold, 100 Hz), best of runs")
     print(f"  NumPy reference pass         {ref_rate:14,.0f} samples/s")
@@ -112,6 +130,15 @@ def main() -> None:
                    f"target {target:,} ({'met' if rate >= target else 'NOT met'})")
         print(f"  {name:<29}{rate:14,.0f} {unit:<15} ratio to reference {rate / ref_rate:6.2f}"
               f"  cores used {cores:4.2f}  {verdict}")
+    # paired: the two alternate, so a machine whose load drifts slows both alike
+    plain, full = (min(w) for w in zip(*[
+        (_best_of(1, timed[2][3])[0], _best_of(1, with_protection_levels)[0])
+        for _ in range(PAIRS)], strict=True))
+    ratio = full / plain
+    print(f"  protection levels / filter, best of {PAIRS} alternating pairs: {ratio:.3f}x "
+          f"(target <= {INTEGRITY_TARGET}x: "
+          f"{'met' if ratio <= INTEGRITY_TARGET else 'NOT met'}); load average "
+          f"{os.getloadavg()[0]:.2f}")
 
 if __name__ == "__main__":
     main()
