@@ -28,6 +28,7 @@ from imu_emulator.errors import ImuEmulatorError, LogError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.gnss import GnssFixes
 from imu_emulator.nav.solution import NavSolution
+from imu_emulator.record import synthetic
 from imu_emulator.record.reader import load
 from imu_emulator.record.writer import LogWriter
 from imu_emulator.rotations import euler_to_quat_stack, quat_to_dcm_stack
@@ -144,8 +145,9 @@ def write_racetrack_log(path, *, cycles: int = 5, extra_events: tuple = ()) -> R
         out.write_truth(truth, truth_hz=1.0 / DT_S)
         out.write_events(sorted(events, key=lambda e: e.time_s))
         out.write_gps(gps)
-        out.write_nav(nav, truth, fix_lat_rad=fix_lat, fix_lon_rad=fix_lon,
-                      inbound_course_rad=hold.inbound_course_deg * DEG_TO_RAD)
+        error = out.write_nav(nav, truth, fix_lat_rad=fix_lat, fix_lon_rad=fix_lon,
+                              inbound_course_rad=hold.inbound_course_deg * DEG_TO_RAD)
+        out.write_integrity(synthetic.integrity(nav, error), [])
     ref_t = np.arange(0.0, 4 * LEG_S + DT_S, 1.0)
     ref_n, ref_e, _, _ = racetrack_ne_m(ref_t, speed, LEG_S)
     return RacetrackLog(path, entry, exit_, np.stack([ref_n, ref_e], axis=1), alt)
@@ -229,6 +231,14 @@ def test_error_bounds_are_three_sigma(flight):
         _assert_close(f"{axis} error", got[:, 0], getattr(e, f"{axis}_m"), 0.0, e.time_s)
         _assert_close(f"{axis} +3 sigma", got[:, 1], 3 * sigma, 0.0, e.time_s)
         _assert_close(f"{axis} -3 sigma", got[:, 2], -3 * sigma, 0.0, e.time_s)
+
+
+def test_hpl_is_the_logs_protection_level(flight):
+    _, log, _, store = flight
+    times, values = _column(_table(store, "/nav/integrity/hpl"), "/nav/integrity/hpl",
+                            "Scalars:scalars")
+    np.testing.assert_array_equal(times, np.round(log.nav_integrity.time_s * 1e9))
+    np.testing.assert_array_equal(np.array(values)[:, 0], log.nav_integrity.hpl_m)
 
 
 def test_hal_line_spans_the_flight(flight):
@@ -412,9 +422,10 @@ def test_blueprint_is_inside_the_rrd(flight):
     _, _, rrd, _ = flight
     views = blueprint_views(rrd)
     assert len(views) == 12, sorted(views)
-    hal_view = f"Horizontal error vs HAL {playback.HAL_NPA_M:.0f} m"
+    hal_view = f"Horizontal error and HPL vs HAL {playback.HAL_NPA_M:.0f} m"
     assert views[hal_view][0] == "TimeSeries"
-    assert sorted(views[hal_view][1]) == ["/nav/error/hal", "/nav/error/horizontal"]
+    assert sorted(views[hal_view][1]) == ["/nav/error/hal", "/nav/error/horizontal",
+                                          "/nav/integrity/hpl"]
     assert views["North error, +-3 sigma"] == ("TimeSeries", ["/nav/error/north"])
     assert views["GPS to the filter"] == ("TimeSeries", ["/gps/available"])
     assert views["Track: truth, nav, GPS fixes, racetrack"][0] == "Map"

@@ -1,8 +1,8 @@
 """The default blueprint: the first screen of a replay tells the story of the coast.
 
 Left: the map (truth, nav, GPS fixes, racetrack) over the 3D view at the fix. Right, top to
-bottom: the horizontal error against the HAL; north, east and down error inside their 3-sigma
-bounds; GPS availability, bank and heading; the filter's bias estimates beside the event log.
+bottom: the horizontal error and the filter's protection level (HPL) against the HAL; north,
+east and down error inside their 3-sigma bounds; GPS availability, bank and heading; the filter's bias estimates beside the event log.
 Every plot spans the whole flight; the side panels start collapsed.
 """
 
@@ -25,7 +25,8 @@ def default_blueprint(*, hal_m: float = HAL_NPA_M) -> rrb.Blueprint:
         rrb.Spatial3DView(origin="/world", name="Local ENU at the fix"),
         row_shares=[3, 2])
     right = rrb.Vertical(
-        plot(f"Horizontal error vs HAL {hal_m:.0f} m", "/nav/error/horizontal", "/nav/error/hal"),
+        plot(f"Horizontal error and HPL vs HAL {hal_m:.0f} m", "/nav/error/horizontal",
+             "/nav/integrity/hpl", "/nav/error/hal"),
         rrb.Horizontal(*(plot(f"{a.capitalize()} error, +-3 sigma", f"/nav/error/{a}")
                          for a in ("north", "east", "down"))),
         rrb.Horizontal(plot("GPS to the filter", "/gps/available"),

@@ -11,9 +11,10 @@ frame at the fix (:mod:`.frames`), the aircraft's body axes (FRD: x red, y green
 triad on the true pose (``/world/aircraft``), and the filter's 3-sigma horizontal error ellipse
 at the nav position (``/world/nav_sigma``; axis-aligned north/east, since the log carries the
 filter's 1-sigma per axis, not the north-east correlation). ``/nav/error/{north,east,down}``:
-error, +3 sigma, -3 sigma (three scalar columns); ``/nav/error/horizontal`` and the HAL line
-``/nav/error/hal``. ``/flight/{bank,heading}/{truth,nav}`` in degrees (heading as points, so
-the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while GPS reaches the filter.
+error, +3 sigma, -3 sigma (three scalar columns); ``/nav/error/horizontal``, the filter's
+horizontal protection level ``/nav/integrity/hpl`` (from ``/nav/integrity``, when the log has
+it) and the HAL line ``/nav/error/hal``. ``/flight/{bank,heading}/{truth,nav}`` in degrees
+(heading as points, so the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while GPS reaches the filter.
 ``/nav/filter/{gyro,accel}_bias``: the filter's bias estimates in deg/h and ug. ``/events``:
 the log's events as text entries (``error:*`` ERROR, ``gps_withheld`` WARN, others INFO).
 """
@@ -41,6 +42,7 @@ SIGMA_SCALE = 3.0
 
 TRUTH_RGB, NAV_RGB, GPS_RGB = (46, 134, 222), (235, 94, 40), (90, 190, 90)
 REFERENCE_RGB, FIX_RGB, LIMIT_RGB = (160, 160, 160), (250, 210, 40), (220, 40, 40)
+HPL_RGB = (120, 70, 200)
 _AXES_RGB = [(230, 60, 60), (60, 200, 60), (70, 110, 240)]
 _XYZ_RGB = [(230, 90, 90), (90, 200, 90), (100, 140, 240)]
 
@@ -145,6 +147,9 @@ def _send_errors(s: _Sender, log: Log, hal_m: float) -> None:
                 colors=[NAV_RGB, REFERENCE_RGB, REFERENCE_RGB], widths=[2.0, 1.0, 1.0])
     _series(s, "/nav/error/horizontal", e.time_s, e.horizontal_m,
             names=["horizontal error (m)"], colors=[NAV_RGB], widths=[2.5])
+    if len(log.nav_integrity):
+        _series(s, "/nav/integrity/hpl", log.nav_integrity.time_s, log.nav_integrity.hpl_m,
+                names=["HPL (m)"], colors=[HPL_RGB], widths=[2.0])
     _series(s, "/nav/error/hal", e.time_s[[0, -1]], np.full(2, hal_m),
             names=[f"HAL {hal_m:.0f} m"], colors=[LIMIT_RGB], widths=[2.0])
 
