@@ -2,8 +2,9 @@
 
 Left: the map (truth, nav, GPS fixes, racetrack) over the 3D view at the fix. Right, top to
 bottom: the horizontal error and the filter's protection level (HPL) against the HAL; north,
-east and down error inside their 3-sigma bounds; GPS availability, bank and heading; the filter's bias estimates beside the event log.
-Every plot spans the whole flight; the side panels start collapsed.
+east and down error inside their 3-sigma bounds; GPS availability, bank and heading; the
+filter's bias estimates beside the event log. Every plot spans the whole flight; the side
+panels start collapsed.
 """
 
 import rerun.blueprint as rrb

@@ -14,9 +14,10 @@ filter's 1-sigma per axis, not the north-east correlation). ``/nav/error/{north,
 error, +3 sigma, -3 sigma (three scalar columns); ``/nav/error/horizontal``, the filter's
 horizontal protection level ``/nav/integrity/hpl`` (from ``/nav/integrity``, when the log has
 it) and the HAL line ``/nav/error/hal``. ``/flight/{bank,heading}/{truth,nav}`` in degrees
-(heading as points, so the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while GPS reaches the filter.
-``/nav/filter/{gyro,accel}_bias``: the filter's bias estimates in deg/h and ug. ``/events``:
-the log's events as text entries (``error:*`` ERROR, ``gps_withheld`` WARN, others INFO).
+(heading as points, so the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while
+GPS reaches the filter. ``/nav/filter/{gyro,accel}_bias``: the filter's bias estimates in deg/h
+and ug. ``/events``: the log's events as text entries (``error:*`` ERROR, ``gps_withheld``
+WARN, others INFO).
 """
 
 import numpy as np
