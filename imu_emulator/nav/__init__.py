@@ -21,6 +21,15 @@ Interfaces
 - :func:`mechanize` (imu, init) -> (n, 10) free-inertial states at every sample.
 - :func:`navigation_errors`: estimate minus truth (position N/E/D, velocity, attitude).
 - :func:`correct` (x, P, z, H, R) -> x, P, nu_std: the Joseph-form correction on its own.
+- :mod:`imu_emulator.nav.integrity`: HPL / VPL from the filter's covariance, the MI / HMI /
+  unavailable flags of each epoch and the coast availability.
+
+Innovation monitoring: every GPS update is first tested, NIS = |nu_std|^2 against the
+chi-square quantile of 6 degrees of freedom at ``nav.monitor.false_alarm_probability``; a
+rejected fix is not applied (``NavSolution.gps_applied`` False). ``nav.coast_start = "truth"``
+sets the nominal state to the truth, and the sensor-error estimates to zero, at the first IMU
+sample ending at or after the first outage's start (the paper's perfect calibration);
+``"filter"`` coasts from the GPS-aided estimate.
 
 Mechanization (Savage 2000 ch. 7; Groves 2013 sec. 5.4-5.5): coning by the two-sample
 "previous sample" form; velocity from dv with rotation compensation to second order,
@@ -43,8 +52,9 @@ outage the horizontal channels coast free-inertial while the vertical stays damp
 resets.
 
 Initial covariance: ``nav.filter.init_*`` sigmas for position, velocity, attitude and
-heading; sensor-error sigmas from :class:`ImuErrorSigmas`. With ``nav.init = "truth"`` the
-errors are zero but the filter still believes P0: the GPS-aided phase before an outage then
+heading; sensor-error sigmas from :class:`ImuErrorSigmas` (the ``[nav.assumed_imu]`` belief,
+raised to the navigation-grade process-noise floor of :mod:`.imu_errors`). With
+``nav.init = "truth"`` the errors are zero but the filter still believes P0: the GPS-aided phase before an outage then
 leaves it with the estimation error P0 and the fixes allow (a few urad of tilt for the
 defaults). The paper's "perfect calibration" is ``init = "truth"`` with small ``init_*``
 sigmas.
