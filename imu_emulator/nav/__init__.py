@@ -54,8 +54,8 @@ resets.
 Initial covariance: ``nav.filter.init_*`` sigmas for position, velocity, attitude and
 heading; sensor-error sigmas from :class:`ImuErrorSigmas` (the ``[nav.assumed_imu]`` belief,
 raised to the navigation-grade process-noise floor of :mod:`.imu_errors`). With
-``nav.init = "truth"`` the errors are zero but the filter still believes P0: the GPS-aided phase before an outage then
-leaves it with the estimation error P0 and the fixes allow (a few urad of tilt for the
+``nav.init = "truth"`` the errors are zero but the filter still believes P0: the GPS-aided
+phase before an outage then leaves it with the estimation error P0 and the fixes allow (a few urad of tilt for the
 defaults). The paper's "perfect calibration" is ``init = "truth"`` with small ``init_*``
 sigmas.
 """
