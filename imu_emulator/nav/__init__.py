@@ -48,16 +48,16 @@ interval; GPS (antenna position and velocity through the lever arm, brought to t
 and baro corrections in Joseph form with a Cholesky solve, the standardized GPS innovations
 logged; corrections fed back to the mechanization after every update. The baro corrects only
 the vertical channel (height, vertical velocity, z accelerometer bias, offset), so during an
-outage the horizontal channels coast free-inertial while the vertical stays damped; nothing
-resets.
+outage the horizontal channels coast free-inertial while the vertical stays damped (nothing
+resets, unless ``nav.coast_start = "truth"``).
 
 Initial covariance: ``nav.filter.init_*`` sigmas for position, velocity, attitude and
 heading; sensor-error sigmas from :class:`ImuErrorSigmas` (the ``[nav.assumed_imu]`` belief,
 raised to the navigation-grade process-noise floor of :mod:`.imu_errors`). With
 ``nav.init = "truth"`` the errors are zero but the filter still believes P0: the GPS-aided
-phase before an outage then leaves it with the estimation error P0 and the fixes allow (a few urad of tilt for the
-defaults). The paper's "perfect calibration" is ``init = "truth"`` with small ``init_*``
-sigmas.
+phase before an outage then leaves it with the estimation error P0 and the fixes allow (a few
+urad of tilt for the defaults). The paper's "perfect calibration" at the coast start is
+``nav.coast_start = "truth"``.
 """
 
 from imu_emulator.nav.baro import BaroMeasurements, make_baro
