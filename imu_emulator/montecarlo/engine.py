@@ -232,6 +232,18 @@ class BatchResult:
     values: dict[str, np.ndarray]
 
 
+def coast_errors_ne(shared: Shared, navs: list[NavSolution]) -> tuple[np.ndarray, np.ndarray]:
+    """North and east error (B, w) of each run at the outage rows ``shared.rows``, m."""
+    lat, lon, alt = (np.stack([getattr(nav, key)[shared.rows] for nav in navs])
+                     for key in ("lat_rad", "lon_rad", "alt_m"))
+    x, y, z = geodetic_to_ecef(lat, lon, alt)  # (B, w) each
+    dr_e = (x - shared.truth_r_e[:, 0], y - shared.truth_r_e[:, 1], z - shared.truth_r_e[:, 2])
+    C = shared.C_en_rows  # column i of C_en is NED axis i in ECEF: dr_n,i = sum_j C_ji dr_e,j
+    north, east = (C[:, 0, i] * dr_e[0] + C[:, 1, i] * dr_e[1] + C[:, 2, i] * dr_e[2]
+                   for i in (0, 1))
+    return north, east
+
+
 def summarize(shared: Shared, runs: np.ndarray, navs: list[NavSolution],
               values: dict[str, np.ndarray]) -> BatchResult:
     """Horizontal error over the outage of each run (its end value, maximum and when)."""
@@ -239,13 +251,7 @@ def summarize(shared: Shared, runs: np.ndarray, navs: list[NavSolution],
             navs[0].time_s, shared.out_time_s):
         raise ValueError("navigator output times differ from the prepared ones")
     rows = shared.rows
-    lat, lon, alt = (np.stack([getattr(nav, key)[rows] for nav in navs])
-                     for key in ("lat_rad", "lon_rad", "alt_m"))
-    x, y, z = geodetic_to_ecef(lat, lon, alt)  # (B, w) each
-    dr_e = (x - shared.truth_r_e[:, 0], y - shared.truth_r_e[:, 1], z - shared.truth_r_e[:, 2])
-    C = shared.C_en_rows  # column i of C_en is NED axis i in ECEF: dr_n,i = sum_j C_ji dr_e,j
-    north, east = (C[:, 0, i] * dr_e[0] + C[:, 1, i] * dr_e[1] + C[:, 2, i] * dr_e[2]
-                   for i in (0, 1))
+    north, east = coast_errors_ne(shared, navs)
     horizontal = np.hypot(north, east)
     worst = np.argmax(horizontal, axis=1)
     end = shared.end_row
