@@ -94,7 +94,8 @@ def _attitude_at(ts: StateTrack, t: np.ndarray) -> np.ndarray:
 
 
 def propagate(flog: FlightLog, window_s: tuple[float, float]) -> LinearCoast:
-    """Linear-theory errors over ``window_s`` (the GPS outage), from zero at its start.
+    """Linear-theory errors over ``window_s`` (the GPS outage), from the navigator's errors at
+    its start (zero for ``nav.coast_start = "truth"``).
 
     Parameters
     ----------
@@ -129,7 +130,9 @@ def propagate(flog: FlightLog, window_s: tuple[float, float]) -> LinearCoast:
     w_en = np.stack([v_east, -v_north, -v_east * np.tan(lat)], axis=1) / EARTH_RADIUS_M
     # (2 w_ie + w_en) x (dv_N, dv_E, 0) has horizontal components from the down rate only
     coriolis_down = (2.0 * w_ie + w_en)[:, 2]
-    psi0, dv0, dr0 = _errors_at(flog, window_s[0])
+    # nav.coast_start = "truth" puts the navigator at truth when GPS is withheld: no error
+    psi0, dv0, dr0 = (_errors_at(flog, window_s[0]) if flog.scenario.nav.coast_start == "filter"
+                      else (np.zeros(3), np.zeros(2), np.zeros(2)))
     return _recursion(t_end, dt, gyro_error_n, f_n, w_ie + w_en, coriolis_down, psi0, dv0, dr0)
 
 
