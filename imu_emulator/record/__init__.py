@@ -21,9 +21,17 @@ truncated or damaged file) and ``info(path) -> str``.
 from .nav_error import nav_error
 from .reader import Log, PartialLogError, info, load, log_scenario
 from .timebase import epoch_ns, log_time_ns
-from .tracks import ErrorTrack, FilterTrack, FixTrack, ImuTrack, InnovationTrack, StateTrack
+from .tracks import (
+    ErrorTrack,
+    FilterTrack,
+    FixTrack,
+    ImuTrack,
+    InnovationTrack,
+    IntegrityTrack,
+    StateTrack,
+)
 from .writer import LogWriter, package_versions
 
 __all__ = ["LogWriter", "package_versions", "load", "info", "Log", "PartialLogError",
            "log_scenario", "nav_error", "epoch_ns", "log_time_ns", "StateTrack", "ErrorTrack",
-           "FilterTrack", "FixTrack", "ImuTrack", "InnovationTrack"]
+           "FilterTrack", "FixTrack", "ImuTrack", "InnovationTrack", "IntegrityTrack"]

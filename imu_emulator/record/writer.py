@@ -1,6 +1,6 @@
 """The flight-test log writer: each stage's values go to the MCAP file as soon as they exist.
 
-Channels (the log contract of issues 2 and 5)::
+Channels (the log contract of the README)::
 
     /truth/state    imu_emulator.NavState    truth decimated to record.truth_hz
     /truth/fix      foxglove.LocationFix     truth decimated to record.fix_hz (map tracks)
@@ -20,6 +20,8 @@ Channels (the log contract of issues 2 and 5)::
     /nav/error      imu_emulator.NavError    nav minus truth at the nav times
     /nav/filter     imu_emulator.NavFilter   estimated sensor errors and sigmas
     /nav/innovation imu_emulator.NavInnovation  standardized GPS innovations
+    /nav/integrity  imu_emulator.NavIntegrity   HPE, HPL, VPE, VPL, alert limits, MI/HMI flags
+    /nav/alarms     foxglove.Log             alarm:<kind> of the navigator's GPS monitor
 
 plus metadata ``scenario`` (``toml``, ``seed``, ``epoch_utc``) and ``versions``. Every message's
 log time is its ``time_s`` on the scenario's UTC epoch (:func:`.timebase.log_time_ns`). Each
@@ -45,6 +47,7 @@ from ..gnss import GnssFixes
 from ..imu.model import ImuModel
 from ..imu.samples import ImuSamples
 from ..local_frame import LocalFrame, pose_enu_flu
+from ..nav.integrity import IntegrityEpochs
 from ..nav.solution import NavSolution
 from ..rotations import quat_to_euler_stack
 from ..units import RAD_TO_DEG
@@ -81,7 +84,9 @@ def _channel_plan(imu_ros: bool) -> list[tuple[str, schemas.SchemaSpec]]:
     plan += [("/gps/fix", fix), ("/nav/state", state), ("/nav/fix", fix),
              ("/nav/error", schemas.project_schema("NavError")),
              ("/nav/filter", schemas.project_schema("NavFilter")),
-             ("/nav/innovation", schemas.project_schema("NavInnovation"))]
+             ("/nav/innovation", schemas.project_schema("NavInnovation")),
+             ("/nav/integrity", schemas.project_schema("NavIntegrity")),
+             ("/nav/alarms", schemas.log_schema())]
     return plan
 
 
@@ -313,6 +318,24 @@ class LogWriter:
                 self._stamped("/tf", payloads.frame_transform_layout(
                     MAP_FRAME_ID, ros.BODY_FLU_FRAME_ID), pose, t, 1)
 
+    def write_integrity(self, epochs: IntegrityEpochs, alarms: Iterable[tuple[float, str]]
+                        ) -> None:
+        """``/nav/integrity`` rows of ``epochs``, and on ``/nav/alarms`` an ``alarm:<kind>``
+        event at each (time_s, kind) of ``alarms`` (the navigator's monitor): a channel of its
+        own, since the navigator runs after the flight's ``/events`` are written, and a second
+        ``/events`` batch over the same span would make overlapping chunks."""
+        n = len(epochs.time_s)
+        columns = {"time_s": epochs.time_s, "hpe_m": epochs.hpe_m, "hpl_m": epochs.hpl_m,
+                   "vpe_m": epochs.vpe_m, "vpl_m": epochs.vpl_m,
+                   "hal_m": np.full(n, epochs.hal_m), "val_m": np.full(n, epochs.val_m),
+                   "misleading": epochs.misleading.astype(float),
+                   "hazardous": epochs.hazardous.astype(float),
+                   "unavailable": epochs.unavailable.astype(float)}
+        self._fixed("/nav/integrity", payloads.track_layout("NavIntegrity"), columns,
+                    np.asarray(epochs.time_s, np.float64))
+        self._events([(float(t), f"alarm:{kind}", "nav") for t, kind in alarms],
+                     topic="/nav/alarms")
+
     def write_error(self, reason: str, *, time_s: float | None = None) -> None:
         """An ``error:<reason>`` event at ``time_s`` (default: the latest time written)."""
         text = "error:" + " ".join(str(reason).split())
@@ -404,12 +427,12 @@ class LogWriter:
                                           (tail, tail_lengths)])
         self._commit(topic, wire.ragged_bytes(data, sizes), sizes, lt)
 
-    def _events(self, events: list[tuple[float, str, str]]) -> None:
+    def _events(self, events: list[tuple[float, str, str]], topic: str = "/events") -> None:
         if not events:
             return
         events = sorted(events, key=lambda e: e[0])
         time_s = np.array([e[0] for e in events], np.float64)
-        channel_id, lt, sequence = self._start("/events", time_s)
+        channel_id, lt, sequence = self._start(topic, time_s)
         records, sizes = [], []
         for (_, text, source), when, seq in zip(events, lt.tolist(), sequence.tolist(),
                                                 strict=True):
@@ -419,7 +442,7 @@ class LogWriter:
                                                 wire.MESSAGE_HEADER_BYTES + len(body),
                                                 channel_id, seq, when, when) + body)
             sizes.append(len(records[-1]))
-        self._commit("/events", b"".join(records), np.array(sizes), lt)
+        self._commit(topic, b"".join(records), np.array(sizes), lt)
 
 
 def _rows_of(columns: dict[str, np.ndarray], rows: np.ndarray) -> dict[str, np.ndarray]:
