@@ -3,7 +3,10 @@
 Flies ``scenarios/default.toml`` once (through ``paper_tests.py --only default --docs docs``:
 ``docs/fig2.png``, ``docs/fig3.png``, ``docs/paper_comparison.md``), saves its Rerun recording
 and captures the web viewer in headless Chromium once every panel of the first screen is drawn
-(``docs/replay.png``; needs ``apt-get install -y chromium``). ``docs/figures.json`` records the
+(``docs/replay.png``; needs ``apt-get install -y chromium``), then flies it again with the
+27-state filter believing the misalignment (``docs/integrity_27states.png``) and writes the
+15- against 27-state table of the README (``docs/integrity_thesis.md``, from both runs'
+summaries; a test checks the README's copy). ``docs/figures.json`` records the
 SHA-256 of the files each figure shows (the scenario and the code that draws it), and a test
 fails when any of them has changed since: the figure is older than what it shows.
 """
@@ -23,6 +26,11 @@ FIGURE_INPUTS = {
     "docs/replay.png": ["scenarios/default.toml", "imu_emulator/playback/blueprint.py",
                         "imu_emulator/playback/recording.py"],
     "docs/fig2.png": _REPORT, "docs/fig3.png": _REPORT, "docs/paper_comparison.md": _REPORT,
+    "docs/stanford.png": [*_REPORT, "analysis/integrity.py"],
+    "docs/integrity.png": [*_REPORT, "analysis/integrity.py"],
+    "docs/integrity_27states.png": [*_REPORT, "analysis/integrity.py"],
+    "docs/integrity_thesis.md": ["scenarios/default.toml", "scenarios/readme_figures.py",
+                                 "imu_emulator/nav/integrity.py"],
 }
 """Each figure -> the files whose content it shows."""
 
@@ -31,6 +39,41 @@ def input_hashes(figure: str) -> dict[str, str]:
     """SHA-256 of each input of ``figure`` as it is now."""
     return {path: hashlib.sha256((ROOT / path).read_bytes()).hexdigest()
             for path in FIGURE_INPUTS[figure]}
+
+
+THESIS = {"15 states (datasheet: no misalignment)": [],
+          "27 states (misalignment 1e-4 believed)": ["nav.filter.states=27",
+                                                     "nav.assumed_imu.preset=paper-mid"]}
+"""The README's integrity thesis: the default flight, two beliefs about the same unit."""
+
+
+def thesis_row(label: str, doc: dict) -> str:
+    """One row of the thesis table from a run's summary.json."""
+    nav, block = doc["nav"], doc["integrity"]
+    return (f"| {label} | {nav['horizontal_error_m_at_outage_end']:.1f} m | "
+            f"{block['max_hpl_m_in_coast']:.1f} m | {block['coast_mi_epochs']} / "
+            f"{block['coast_hmi_epochs']} | {block['coast_availability_s']:.1f} s |")
+
+
+def integrity_thesis(out: Path) -> str:
+    """Fly the default scenario with each belief of :data:`THESIS`; the table (Markdown), and
+    the 27-state run's HPL/HPE figure as ``docs/integrity_27states.png``."""
+    from analysis.integrity import SERIES_NAME
+    from analysis.report import write_report
+    from imu_emulator.run import run_scenario
+
+    rows = ["| filter (belief) | HPE at outage end | max HPL in coast | MI / HMI epochs in coast "
+            "| coast availability (HPL <= HAL) |", "|---|---:|---:|---:|---:|"]
+    for k, (label, overrides) in enumerate(THESIS.items()):
+        name = f"thesis{k}"
+        run_scenario(str(ROOT / "scenarios" / "default.toml"), out_dir=str(out), progress=False,
+                     overrides=[f"name={name}", *overrides])
+        rows.append(thesis_row(label, json.loads((out / f"{name}.summary.json").read_text())))
+        if overrides:
+            write_report(out / f"{name}.mcap", out / name)
+            (ROOT / "docs" / "integrity_27states.png").write_bytes(
+                (out / name / SERIES_NAME).read_bytes())
+    return "\n".join(rows) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -54,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 1
         (ROOT / "docs" / "replay.png").write_bytes(shot)
+        (ROOT / "docs" / "integrity_thesis.md").write_text(integrity_thesis(out))
     MANIFEST.write_text(json.dumps({f: input_hashes(f) for f in FIGURE_INPUTS}, indent=2)
                         + "\n")
     print(f"figures: {', '.join(FIGURE_INPUTS)}; manifest {MANIFEST.relative_to(ROOT)}")

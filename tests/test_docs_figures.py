@@ -29,3 +29,11 @@ def test_the_readme_shows_the_regenerated_figures():
     assert "make figures" in readme
     for figure in ("docs/replay.png", "docs/fig3.png"):
         assert f"({figure})" in readme, figure
+
+
+def test_the_readme_integrity_table_is_the_regenerated_one():
+    """The 15- against 27-state table in the README is the one ``make figures`` computed from
+    the two runs' summaries (docs/integrity_thesis.md)."""
+    table = (ROOT / "docs" / "integrity_thesis.md").read_text()
+    assert table.count("\n") == 2 + len(figures.THESIS)
+    assert table in (ROOT / "README.md").read_text()
