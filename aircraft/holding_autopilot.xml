@@ -10,7 +10,9 @@
   Inputs written by the Python LNAV (imu_emulator/flight/guidance.py) at 10-20 Hz:
     ap/engaged                 0 | 1
     ap/roll-cmd-rad            bank command (right wing down positive)
-    ap/altitude-cmd-ft         pressure altitude to hold
+    ap/altitude-cmd-ft         pressure altitude to hold (on an approach: the vertical path's)
+    ap/hdot-ff-fps             climb-rate feed-forward (the vertical path's gradient times the
+                               ground speed, imu_emulator/flight/approach.py); 0 in level flight
     ap/kcas-cmd-kt             calibrated airspeed to hold
     ap/max-bank-rad            bank limit
     ap/turn-rate-limit-rps     turn-rate limit (bank limit atan(rate * TAS / g))
@@ -22,12 +24,14 @@
               PI on bank error with roll-rate damping -> roll-trim-cmd-norm
     yaw:      turn coordination, rudder against sideslip and yaw-rate damping in excess of the
               turn's yaw rate -> yaw-trim-cmd-norm
-    pitch:    altitude hold: altitude error -> climb-rate command (limited) -> PI on climb-rate
+    pitch:    altitude hold: altitude error -> climb-rate command (limited), plus the
+              climb-rate feed-forward of a descent or climb path -> PI on climb-rate
               error, pitch damping on q - r tan(phi) (zero in a steady level turn), a
               load-factor feed-forward (1/cos(phi) - 1), and a pitch-attitude limit (the
               integrator holds while it acts); below the commanded airspeed less a margin the
               climb-rate command gives way (speed protection) -> elevator-cmd-norm
-    throttle: autothrottle, PI on calibrated-airspeed error about the trimmed throttle
+    throttle: autothrottle, PI on calibrated-airspeed error about the trimmed throttle, its
+              integrator held while the throttle is at a stop
 -->
 <system name="imu-emulator holding autopilot">
 
@@ -38,6 +42,7 @@
   <property value="0.4363">ap/max-bank-rad</property>
   <property value="0.0576">ap/turn-rate-limit-rps</property>
   <property value="0">ap/throttle-trim-norm</property>
+  <property value="0">ap/hdot-ff-fps</property>
 
   <property value="1.0">ap/gain/roll-kp</property>
   <property value="0.1">ap/gain/roll-ki</property>
@@ -179,7 +184,7 @@
   <channel name="pitch">
     <!-- speed protection: more than the margin below the commanded airspeed, give up climb
          rate (trade altitude for speed) rather than pitch toward a stall -->
-    <fcs_function name="ap/hdot-cmd-fps">
+    <fcs_function name="ap/hdot-loop-fps">
       <function>
         <difference>
           <product>
@@ -209,6 +214,13 @@
         <max>ap/gain/hdot-max-fps</max>
       </clipto>
     </fcs_function>
+
+    <!-- a path's climb rate is fed forward outside the loop's limit (a 3 deg descent at
+         180 kt ground speed is 16 fps) -->
+    <summer name="ap/hdot-cmd-fps">
+      <input>ap/hdot-loop-fps</input>
+      <input>ap/hdot-ff-fps</input>
+    </summer>
 
     <summer name="ap/hdot-error-fps">
       <input>ap/hdot-cmd-fps</input>
@@ -310,21 +322,52 @@
       <input>-velocities/vc-kts</input>
     </summer>
 
+    <!-- anti-windup: while the throttle is at a stop and the error pushes it further, the
+         integrator holds (trigger > 0; the previous frame's throttle): a deceleration at idle
+         to an approach speed would otherwise wind it far below trim -->
+    <fcs_function name="ap/speed-integrator-trigger">
+      <function>
+        <ifthen>
+          <lt><property>ap/engaged</property><value>0.5</value></lt>
+          <value>-1</value>
+          <ifthen>
+            <or>
+              <and>
+                <gt><property>ap/throttle-unclipped-norm</property><value>1</value></gt>
+                <gt><property>ap/kcas-error-kt</property><value>0</value></gt>
+              </and>
+              <and>
+                <lt><property>ap/throttle-unclipped-norm</property><value>0</value></lt>
+                <lt><property>ap/kcas-error-kt</property><value>0</value></lt>
+              </and>
+            </or>
+            <value>1</value>
+            <value>0</value>
+          </ifthen>
+        </ifthen>
+      </function>
+    </fcs_function>
+
     <pid name="ap/speed-pi">
       <input>ap/kcas-error-kt</input>
       <kp>ap/gain/speed-kp</kp>
       <ki type="rect">ap/gain/speed-ki</ki>
-      <trigger>ap/integrator-reset</trigger>
+      <trigger>ap/speed-integrator-trigger</trigger>
     </pid>
 
-    <summer name="ap/throttle-engaged-norm">
+    <summer name="ap/throttle-unclipped-norm">
       <input>ap/throttle-trim-norm</input>
       <input>ap/speed-pi</input>
+    </summer>
+
+    <pure_gain name="ap/throttle-engaged-norm">
+      <input>ap/throttle-unclipped-norm</input>
+      <gain>1.0</gain>
       <clipto>
         <min>0</min>
         <max>1</max>
       </clipto>
-    </summer>
+    </pure_gain>
 
     <!-- engaged: the autothrottle; disengaged: engine 0's throttle passed through (trim sets
          every throttle to the same value). Output [1] is unused on single-engine models. -->

@@ -18,9 +18,8 @@ from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.rotations import quat_to_dcm_stack
+from imu_emulator.scenario import OUTAGE_EVENTS as NAMED_EVENTS
 from imu_emulator.scenario import GpsConfig, OutageWindow
-
-NAMED_EVENTS = ("hold_entry", "hold_exit", "exit_straight_end")
 
 
 @dataclass(frozen=True)

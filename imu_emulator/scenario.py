@@ -131,6 +131,52 @@ class ExitConfig:
                                doc="straight coast on the inbound course after the hold")
 
 
+NM_TO_FT = 1852.0 / 0.3048
+# ICAO PANS-OPS (Doc 8168) Vol. II: the final segment's descent angle (optimum 3 deg, 2.5 to
+# 3.5 deg for a non-precision approach), the initial segment's descent gradient (at most 8 %),
+# the intermediate one's (at most 5.2 %, the 3 deg of the final), a straight-in final course
+# within 30 deg of the intermediate, and the missed approach's nominal climb gradient (2.5 %).
+GLIDEPATH_DEG = (2.5, 3.5)
+INITIAL_GRADIENT_MAX = 0.08
+INTERMEDIATE_GRADIENT_MAX = 0.052
+STRAIGHT_IN_OFFSET_MAX_DEG = 30.0
+
+
+@dataclass(frozen=True)
+class ApproachContainmentConfig:
+    initial_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                             doc="containment of the initial segment, IAF to IF (PANS-OPS)")
+    intermediate_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                                  doc="containment of the intermediate segment, IF to FAF")
+    final_nm: float = spec(0.3, lo=0.0, lo_open=True,
+                           doc="containment of the final segment, FAF to MAPt")
+    missed_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                            doc="containment of the missed approach, MAPt to its end")
+
+
+@dataclass(frozen=True)
+class ApproachProcedureConfig:
+    enabled: bool = spec(False, doc="after the last holding cycle, fly the RNAV (GNSS) "
+                                    "straight-in approach from the holding fix (the IAF)")
+    course_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
+                             doc="true final approach course; -1 = the inbound course; "
+                                 "within 30 deg of it")
+    if_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IAF to IF along the course")
+    faf_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IF to FAF")
+    mapt_distance_nm: float = spec(5.0, lo=1.0, hi=15.0, doc="FAF to MAPt")
+    if_altitude_ft: float = spec(3000.0, lo=500.0, doc="altitude at the IF")
+    faf_altitude_ft: float = spec(2500.0, lo=500.0, doc="altitude at the FAF")
+    mda_ft: float = spec(1000.0, lo=200.0, doc="minimum descent altitude, held to the MAPt")
+    glidepath_deg: float = spec(3.0, lo=GLIDEPATH_DEG[0], hi=GLIDEPATH_DEG[1],
+                                doc="final descent angle from the FAF to the MDA")
+    missed_approach: bool = spec(False, doc="at the MAPt, climb straight ahead")
+    missed_climb_pct: float = spec(2.5, lo=2.0, hi=8.0, doc="missed-approach climb gradient")
+    missed_altitude_ft: float = spec(3000.0, lo=500.0, doc="missed-approach altitude")
+    missed_distance_nm: float = spec(5.0, lo=1.0, hi=30.0,
+                                     doc="length of the straight missed approach flown")
+    containment: ApproachContainmentConfig = field(default_factory=ApproachContainmentConfig)
+
+
 @dataclass(frozen=True)
 class WindConfig:
     from_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true direction the wind blows from")
@@ -195,7 +241,8 @@ class ImuConfig:
 @dataclass(frozen=True)
 class OutageWindow:
     start: Any = spec("hold_entry", doc="time in s, or an event: hold_entry, hold_exit, "
-                                        "segment:<n>, exit_straight_end")
+                                        "segment:<n>, exit_straight_end, fix:IF, fix:FAF, "
+                                        "fix:MAPt, missed_approach")
     end: Any = spec("hold_exit")
 
 
@@ -207,7 +254,8 @@ class GpsConfig:
     velocity_sigma_mps: float = spec(0.05, lo=0.0, doc="1-sigma white noise per axis")
     lever_arm_m: list = spec(_zeros(3), shape=(3,), doc="antenna in body axes from the IMU")
     outage: list = spec([], doc="windows GPS is withheld; start/end in s or an event: "
-                                "hold_entry, hold_exit, segment:<n>, exit_straight_end")
+                                "hold_entry, hold_exit, segment:<n>, exit_straight_end, "
+                                "fix:IF, fix:FAF, fix:MAPt, missed_approach")
 
 
 @dataclass(frozen=True)
@@ -287,6 +335,7 @@ class Scenario:
     hold: HoldConfig = field(default_factory=HoldConfig)
     approach: ApproachConfig = field(default_factory=ApproachConfig)
     exit: ExitConfig = field(default_factory=ExitConfig)
+    approach_procedure: ApproachProcedureConfig = field(default_factory=ApproachProcedureConfig)
     wind: WindConfig = field(default_factory=WindConfig)
     flight: FlightConfig = field(default_factory=FlightConfig)
     imu: ImuConfig = field(default_factory=ImuConfig)
@@ -400,7 +449,8 @@ def _build(cls: type, table: dict, prefix: str, source: str) -> Any:
     return cls(**values)
 
 
-OUTAGE_EVENTS = ("hold_entry", "hold_exit", "exit_straight_end")
+APPROACH_EVENTS = ("fix:IF", "fix:FAF", "fix:MAPt", "missed_approach")
+OUTAGE_EVENTS = ("hold_entry", "hold_exit", "exit_straight_end", *APPROACH_EVENTS)
 
 
 def _outage_bound(value: Any, key: str, source: str) -> float | str:
@@ -536,8 +586,10 @@ def _event_order(bound: float | str, cycles: int) -> int | None:
         return None
     if bound.startswith("segment:"):
         return int(bound[8:])
-    return {"hold_entry": 1, "hold_exit": 4 * cycles + 1, "exit_straight_end": 4 * cycles + 2
-            }[bound]
+    # the approach follows the hold exit at the IAF; the missed approach starts at the MAPt
+    return {"hold_entry": 1, "hold_exit": 4 * cycles + 1, "exit_straight_end": 4 * cycles + 2,
+            "fix:IF": 4 * cycles + 2, "fix:FAF": 4 * cycles + 3, "fix:MAPt": 4 * cycles + 4,
+            "missed_approach": 4 * cycles + 4}[bound]
 
 
 def _check_outage_starts(s: Scenario, source: str) -> None:
@@ -573,6 +625,14 @@ def _check_outages(s: Scenario, source: str) -> None:
             if bound == "exit_straight_end" and s.exit.straight_min == 0.0:
                 raise ScenarioError(f"{source}: {key}.{name} = {bound!r}: this flight has no "
                                     "exit straight (exit.straight_min = 0)")
+            ap = s.approach_procedure
+            if bound in APPROACH_EVENTS and not ap.enabled:
+                raise ScenarioError(f"{source}: {key}.{name} = {bound!r}: this flight flies no "
+                                    "approach (approach_procedure.enabled = false)")
+            if bound == "missed_approach" and not ap.missed_approach:
+                raise ScenarioError(f"{source}: {key}.{name} = {bound!r}: this approach has no "
+                                    "missed approach (approach_procedure.missed_approach = "
+                                    "false)")
         start, end = window.start, window.end
         ranks = (_event_order(start, s.hold.cycles), _event_order(end, s.hold.cycles))
         if None not in ranks:
@@ -584,13 +644,61 @@ def _check_outages(s: Scenario, source: str) -> None:
                                 f"start = {window.start!r}")
 
 
+def _check_approach_procedure(s: Scenario, source: str) -> Scenario:
+    """Cross-key rules of the approach (PANS-OPS limits above), its course resolved: the
+    fixes descend from the hold, each segment within its gradient, the final reaches the MDA
+    before the MAPt, and the aircraft has an approach speed."""
+    ap, hold = s.approach_procedure, s.hold
+    if not ap.enabled:
+        return s
+    key = "approach_procedure"
+    if s.exit.straight_min > 0.0:
+        raise ScenarioError(f"{source}: exit.straight_min = {s.exit.straight_min:g}: must be 0 "
+                            f"with {key}.enabled = true (the approach starts at the hold exit)")
+    course = hold.inbound_course_deg % 360.0 if ap.course_deg < 0 else ap.course_deg
+    offset = abs((course - hold.inbound_course_deg + 180.0) % 360.0 - 180.0)
+    if offset > STRAIGHT_IN_OFFSET_MAX_DEG:
+        raise ScenarioError(f"{source}: {key}.course_deg = {ap.course_deg:g}: must be within "
+                            f"{STRAIGHT_IN_OFFSET_MAX_DEG:g} deg of hold.inbound_course_deg = "
+                            f"{hold.inbound_course_deg:g} (straight-in), it is {offset:g} off")
+    order = (("hold.altitude_ft", hold.altitude_ft), (f"{key}.if_altitude_ft", ap.if_altitude_ft),
+             (f"{key}.faf_altitude_ft", ap.faf_altitude_ft), (f"{key}.mda_ft", ap.mda_ft))
+    for (upper, high), (lower, low) in zip(order, order[1:], strict=False):
+        if low > high:
+            raise ScenarioError(f"{source}: {lower} = {low:g}: must be <= {upper} = {high:g}")
+    gradients = ((f"{key}.if_altitude_ft", ap.if_altitude_ft, hold.altitude_ft,
+                  ap.if_distance_nm, INITIAL_GRADIENT_MAX, "initial"),
+                 (f"{key}.faf_altitude_ft", ap.faf_altitude_ft, ap.if_altitude_ft,
+                  ap.faf_distance_nm, INTERMEDIATE_GRADIENT_MAX, "intermediate"))
+    for name, low, high, nm, limit, segment in gradients:
+        if (high - low) / (nm * NM_TO_FT) > limit:
+            raise ScenarioError(f"{source}: {name} = {low:g}: the {segment} segment descends "
+                                f"{(high - low) / nm:.0f} ft/NM; must be <= "
+                                f"{limit * NM_TO_FT:.0f} ft/NM ({limit:.1%}, PANS-OPS)")
+    final_nm = (ap.faf_altitude_ft - ap.mda_ft) / math.tan(ap.glidepath_deg * math.pi / 180.0
+                                                           ) / NM_TO_FT
+    if final_nm > ap.mapt_distance_nm:
+        raise ScenarioError(f"{source}: {key}.mapt_distance_nm = {ap.mapt_distance_nm:g}: the "
+                            f"{ap.glidepath_deg:g} deg descent from {ap.faf_altitude_ft:g} ft "
+                            f"reaches the MDA {ap.mda_ft:g} ft {final_nm:.2f} NM after the FAF; "
+                            "must be at least that")
+    if ap.missed_approach and ap.missed_altitude_ft <= ap.mda_ft:
+        raise ScenarioError(f"{source}: {key}.missed_altitude_ft = {ap.missed_altitude_ft:g}: "
+                            f"must be above {key}.mda_ft = {ap.mda_ft:g}")
+    settings = load_aircraft_settings(s.aircraft.model)
+    if "approach_speed_kias" not in settings:
+        raise ScenarioError(f"{source}: {key}.enabled = true: aircraft/{s.aircraft.model}.toml "
+                            "has no approach_speed_kias")
+    return dataclasses.replace(s, approach_procedure=dataclasses.replace(ap, course_deg=course))
+
+
 def from_dict(raw: dict, source: str = "<scenario>") -> Scenario:
     """A validated, resolved Scenario from a parsed TOML table."""
     scenario = _build(Scenario, _resolve_preset(raw, source), "", source)
     _check_misalignment_diagonal(scenario, source)
     check_rates(scenario, source)
     _check_outages(scenario, source)
-    resolved = _check_flight_envelope(scenario, source)
+    resolved = _check_approach_procedure(_check_flight_envelope(scenario, source), source)
     _check_outage_starts(resolved, source)
     return resolved
 

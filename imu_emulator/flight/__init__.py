@@ -6,8 +6,9 @@ block of summary.json.
 
 Modules: ``fdm`` (the JSBSim session and truth recorder), ``hold`` (racetrack geometry),
 ``path`` (lines, arcs, Dubins joins), ``plan`` (entries and the whole timeline as a ground
-path), ``guidance`` (LNAV), ``session`` (``fly``: the loop), ``summary``, ``truth`` (the shared
-contract).
+path), ``guidance`` (LNAV), ``approach`` (the RNAV approach after the hold and its vertical
+path), ``session`` (``fly``: the loop), ``summary`` and ``approach_summary``, ``truth`` (the
+shared contract).
 """
 
 from imu_emulator.flight.hold import HoldGeometry, entry_kind

@@ -66,6 +66,11 @@ class Lnav:
         self._curvatures_per_m = tuple(el.curvature_per_m for el in path.elements)
         self._length_m = path.length_m
 
+    @property
+    def along_m(self) -> float:
+        """Along-path distance of the latest update."""
+        return self.path.starts_m[self.index] + self.s_local
+
     def _locate(self, north: float, east: float) -> tuple[float, float, float]:
         """Project on the current element, moving on while past its end."""
         elements, lengths = self.path.elements, self._lengths_m

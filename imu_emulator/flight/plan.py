@@ -38,6 +38,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from imu_emulator import earth
+from imu_emulator import scenario as scenario_schema  # (attributes read at call time)
+from imu_emulator.flight.approach import approach_pieces
 from imu_emulator.flight.hold import HoldGeometry, entry_kind
 from imu_emulator.flight.path import Arc, Element, Line, Path, dubins_csc, turn_to, wrap_pi
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M, KT_TO_MPS
@@ -168,8 +170,12 @@ def duration_bound_s(scenario: Scenario, bank_margin_rad: float) -> float | None
     (a ground speed below a tenth of TAS)."""
     h = scenario.hold
     tas = isa_tas_mps(h.speed_kias * KT_TO_MPS, h.altitude_ft * FT_TO_M)
-    slowest = tas - scenario.wind.speed_kt * KT_TO_MPS
-    if slowest < 0.1 * tas:
+    slowest_tas = tas
+    if scenario.approach_procedure.enabled:  # TAS >= CAS in the troposphere: CAS bounds it
+        slowest_tas = min(tas, KT_TO_MPS * scenario_schema.load_aircraft_settings(
+            scenario.aircraft.model)["approach_speed_kias"])
+    slowest = slowest_tas - scenario.wind.speed_kt * KT_TO_MPS
+    if slowest < 0.1 * slowest_tas:
         return None
     return DURATION_MARGIN * plan_flight(scenario, tas, bank_margin_rad).path.length_m / slowest
 
@@ -222,7 +228,9 @@ def plan_flight(scenario: Scenario, tas_mps: float, bank_margin_rad: float) -> F
             circuit[0] = (circuit[0][0], (*at_fix, "hold_entry", *circuit[0][1]))
         pieces.extend(circuit)
     straight_m = ground_speed_mps(course, tas_mps, wind) * scenario.exit.straight_min * 60.0
-    if straight_m > 0.0:
+    if scenario.approach_procedure.enabled:
+        pieces.extend(approach_pieces(scenario.approach_procedure, course, side, R))
+    elif straight_m > 0.0:
         pieces.append(([Line(0.0, 0.0, 0.0, straight_m)], ("hold_exit",)))
         pieces.append(([], ("exit_straight_end",)))
     else:

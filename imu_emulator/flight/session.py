@@ -21,6 +21,7 @@ import numpy as np
 from imu_emulator import earth
 from imu_emulator import scenario as scenario_schema  # (attributes read at call time)
 from imu_emulator.errors import FlightError
+from imu_emulator.flight.approach import VerticalPath, approach_vnav
 from imu_emulator.flight.fdm import (
     AircraftSettings,
     InitialState,
@@ -34,6 +35,7 @@ from imu_emulator.flight.fdm import (
 )
 from imu_emulator.flight.guidance import Lnav, LnavGains
 from imu_emulator.flight.hold import HoldGeometry
+from imu_emulator.flight.path import Path
 from imu_emulator.flight.plan import TURN_RATE_MARGIN, FlightPlan, plan_flight
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M
@@ -59,12 +61,16 @@ class Flight:
     events : the timeline (log contract messages), in time order.
     hold : the racetrack flown.
     error : None, or the reason of an early end (also an ``error:<reason>`` event).
+    path : the planned ground path (north/east about the fix).
+    vertical : the approach's vertical path, None without an approach.
     """
 
     truth: Truth
     events: tuple[FlightEvent, ...]
     hold: HoldGeometry
     error: str | None
+    path: Path | None = None
+    vertical: VerticalPath | None = None
 
 
 def _guidance_gains(settings: AircraftSettings) -> tuple[LnavGains, float]:
@@ -130,8 +136,9 @@ class _Faults:
             fdm, ("aero/alpha-rad", "atmosphere/pressure-altitude", "velocities/vc-kts",
                   "attitude/phi-rad", "attitude/theta-rad"))
         self._stall_rad = settings.stall_alpha_deg * DEG_TO_RAD
-        self._altitude_ft = scenario.hold.altitude_ft
-        self._kcas = scenario.hold.speed_kias
+        # against the commands (an approach changes them)
+        self._altitude_cmd, self._kcas_cmd = property_nodes(
+            fdm, ("ap/altitude-cmd-ft", "ap/kcas-cmd-kt"))
         self._kcas_filtered = scenario.hold.speed_kias
         # first-order lag over the guidance updates
         self._filter_gain = 1.0 / (SPEED_FAULT_FILTER_S * scenario_schema.GUIDANCE_HZ)
@@ -141,11 +148,13 @@ class _Faults:
             return "nan"
         if self._alpha.get_double_value() > self._stall_rad:
             return "stall"
-        if abs(self._altitude.get_double_value() - self._altitude_ft) > ALTITUDE_FAULT_FT:
+        if abs(self._altitude.get_double_value()
+               - self._altitude_cmd.get_double_value()) > ALTITUDE_FAULT_FT:
             return "altitude_deviation"
         self._kcas_filtered += self._filter_gain * (self._kcas_node.get_double_value()
                                                     - self._kcas_filtered)
-        if abs(self._kcas_filtered - self._kcas) > SPEED_FAULT_FRACTION * self._kcas:
+        kcas = self._kcas_cmd.get_double_value()
+        if abs(self._kcas_filtered - kcas) > SPEED_FAULT_FRACTION * kcas:
             return "speed_deviation"
         if (abs(self._phi.get_double_value()) > BANK_FAULT_RAD
                 or abs(self._theta.get_double_value()) > PITCH_FAULT_RAD):
@@ -207,6 +216,7 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     faults = _Faults(fdm, settings, scenario)
     plane = _LocalPlane(fdm, plan.hold)
     roll_cmd = property_nodes(fdm, ("ap/roll-cmd-rad",))[0]
+    vnav = approach_vnav(fdm, scenario, plan.path)
     steps = max(1, round(scenario.flight.rate_hz / scenario_schema.GUIDANCE_HZ))
     dt = 1.0 / scenario.flight.rate_hz
     expected_s = plan.path.length_m / plan.tas_mps
@@ -222,6 +232,8 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
             if error:
                 break
             roll_cmd.set_double_value(lnav.update(t, *state))
+            if vnav is not None:
+                vnav.update(lnav.along_m, state[2], state[3])
             if progress is not None and t >= next_report:
                 progress(t, max(expected_s, t))
                 next_report = t + 1.0
@@ -239,4 +251,5 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     if error:
         events.append(FlightEvent((fast.shape[0] - 1) * dt, f"error:{error}"))
     truth = assemble_truth(fast, slow[np.isfinite(slow).all(axis=1)], dt, scenario.epoch_utc)
-    return Flight(truth=truth, events=tuple(events), hold=plan.hold, error=error)
+    return Flight(truth=truth, events=tuple(events), hold=plan.hold, error=error, path=plan.path,
+                  vertical=vnav.profile if vnav is not None else None)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imu_emulator.flight.approach_summary import approach_summary
 from imu_emulator.flight.session import Flight
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.rotations import quat_to_euler_stack
@@ -59,6 +60,9 @@ def flight_summary(flight: Flight) -> dict:
     entry = _first(flight.events, "hold_entry")
     exit_ = _first(flight.events, "hold_exit")
     out = dict.fromkeys(SUMMARY_KEYS)
+    if flight.vertical is not None:
+        out["approach"] = approach_summary(flight.truth, flight.events, flight.hold,
+                                           flight.path, flight.vertical)
     out["sim_time_s"] = float(t[-1] - t[0])
     out["hold_entry_time_s"], out["hold_exit_time_s"] = entry, exit_
     segments = hold_segments(flight.events, float(t[-1]))

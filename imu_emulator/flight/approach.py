@@ -1,0 +1,148 @@
+"""The RNAV (GNSS) straight-in approach flown after the last holding cycle: its ground path
+from the holding fix (the IAF) through the IF, FAF and MAPt, the optional straight missed
+approach, and the vertical path the autopilot tracks along it.
+
+Lateral: at the IAF a turn of the hold's design radius onto the final approach course (none
+when it is the inbound course), then straight legs; the fixes lie at their scenario distances
+along the path from the IAF (``if_distance_nm``, then ``faf_distance_nm``, ``mapt_distance_nm``
+and ``missed_distance_nm`` leg by leg). Events ``fix:IF``, ``fix:FAF``, ``fix:MAPt`` and
+``missed_approach`` (at the MAPt) fire at the fixes; the hold's ``hold_exit`` marks the IAF.
+
+Vertical (ICAO PANS-OPS Doc 8168 Vol. II segments): altitude linear in along-path distance from
+the holding altitude at the IAF to the IF altitude, then to the FAF altitude, a descent at
+``glidepath_deg`` from the FAF to the MDA (``tan(gamma)`` feet per foot of ground distance:
+318 ft/NM at 3 deg), level at the MDA to the MAPt, and on a missed approach a climb at
+``missed_climb_pct`` to the missed-approach altitude. The autopilot's climb-rate command is
+the path's gradient times the ground speed (``h_dot = (dh/ds) V_g``) plus its altitude loop on
+the path altitude at the current along-path distance; the calibrated airspeed command becomes
+the aircraft's ``approach_speed_kias`` at the IAF.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import jsbsim
+import numpy as np
+
+from imu_emulator.flight.path import Element, Line, Path, turn_to, wrap_pi
+from imu_emulator.units import DEG_TO_RAD, FT_TO_M
+
+if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
+    from imu_emulator.scenario import ApproachProcedureConfig, Scenario
+
+NM_TO_M = 1852.0
+# (event at the start of the segment, segment name, its containment key) in flying order
+SEGMENTS = (("hold_exit", "initial", "initial_nm"),
+            ("fix:IF", "intermediate", "intermediate_nm"),
+            ("fix:FAF", "final", "final_nm"),
+            ("missed_approach", "missed", "missed_nm"))
+
+
+def approach_pieces(ap: ApproachProcedureConfig, inbound_course_rad: float, side: int,
+                    radius_m: float) -> list[tuple[list[Element], tuple[str, ...]]]:
+    """The approach in the hold frame (x along the inbound course from the fix, y toward the
+    holding side), for :meth:`Path.chain` after the last circuit, which ends at the fix."""
+    theta = side * wrap_pi(ap.course_deg * DEG_TO_RAD - inbound_course_rad)
+    turn = turn_to(0.0, 0.0, 0.0, theta, radius_m)
+    a, b = turn.point(turn.length_m)
+    legs_m = [ap.if_distance_nm * NM_TO_M - turn.length_m, ap.faf_distance_nm * NM_TO_M,
+              ap.mapt_distance_nm * NM_TO_M]
+    if ap.missed_approach:
+        legs_m.append(ap.missed_distance_nm * NM_TO_M)
+    lines = []
+    for length in legs_m:
+        lines.append(Line(a, b, theta, length))
+        a, b = lines[-1].point(length)
+    pieces = [([el for el in (turn,) if el.length_m > 0.0] + [lines[0]], ("hold_exit",)),
+              ([lines[1]], ("fix:IF",)), ([lines[2]], ("fix:FAF",))]
+    if ap.missed_approach:
+        pieces.append(([lines[3]], ("fix:MAPt", "missed_approach")))
+    else:
+        pieces.append(([], ("fix:MAPt",)))
+    return pieces
+
+
+def event_distance_m(path: Path, message: str) -> float:
+    """Along-path distance of a path event."""
+    return next(s for s, m in path.events if m == message)
+
+
+@dataclass(frozen=True)
+class VerticalPath:
+    """Altitude (ft) as a piecewise-linear function of along-path distance (m), with what the
+    approach commands besides: the final descent angle, the missed-approach climb gradient
+    and the approach speed.
+
+    ``distances_m`` holds the IAF, IF, FAF, the point the final reaches the MDA, the MAPt,
+    and on a missed approach the point it reaches its altitude and the path end."""
+
+    distances_m: tuple[float, ...]
+    altitudes_ft: tuple[float, ...]
+    glidepath_deg: float
+    missed_climb_pct: float
+    speed_kias: float
+
+    @classmethod
+    def of(cls, ap: ApproachProcedureConfig, path: Path, hold_altitude_ft: float,
+           speed_kias: float) -> VerticalPath:
+        s_iaf, s_if, s_faf, s_mapt = (event_distance_m(path, m) for m in (
+            "hold_exit", "fix:IF", "fix:FAF", "fix:MAPt"))
+        # the descent at gamma reaches the MDA (faf - mda) / tan(gamma) after the FAF
+        s_mda = s_faf + (ap.faf_altitude_ft - ap.mda_ft) * FT_TO_M / math.tan(
+            ap.glidepath_deg * DEG_TO_RAD)
+        s = [s_iaf, s_if, s_faf, s_mda, s_mapt]
+        h = [hold_altitude_ft, ap.if_altitude_ft, ap.faf_altitude_ft, ap.mda_ft, ap.mda_ft]
+        if ap.missed_approach:
+            s_level = s_mapt + (ap.missed_altitude_ft - ap.mda_ft) * FT_TO_M / (
+                ap.missed_climb_pct / 100.0)
+            s += [s_level, max(path.length_m, s_level)]
+            h += [ap.missed_altitude_ft, ap.missed_altitude_ft]
+        return cls(tuple(s), tuple(h), ap.glidepath_deg, ap.missed_climb_pct, speed_kias)
+
+    def altitude_ft(self, s_m: float | np.ndarray) -> float | np.ndarray:
+        return np.interp(s_m, self.distances_m, self.altitudes_ft)
+
+    def gradient(self, s_m: float) -> float:
+        """dh/ds (ft of altitude per m along the path) of the piece holding ``s_m``; 0 outside
+        the profile."""
+        d, h = self.distances_m, self.altitudes_ft
+        i = int(np.searchsorted(d, s_m, side="right")) - 1
+        if i < 0 or i >= len(d) - 1 or d[i + 1] == d[i]:
+            return 0.0
+        return (h[i + 1] - h[i]) / (d[i + 1] - d[i])
+
+
+class Vnav:
+    """Sets the autopilot's altitude, climb-rate feed-forward and airspeed commands from the
+    along-path distance, at the guidance rate; nothing before the IAF."""
+
+    def __init__(self, fdm: jsbsim.FGFDMExec, profile: VerticalPath) -> None:
+        from imu_emulator.flight.fdm import property_nodes  # (fdm imports the scenario)
+
+        self.profile = profile
+        self._start_m = profile.distances_m[0]
+        self._kcas = profile.speed_kias
+        self._altitude, self._hdot_ff, self._kcas_cmd = property_nodes(
+            fdm, ("ap/altitude-cmd-ft", "ap/hdot-ff-fps", "ap/kcas-cmd-kt"))
+
+    def update(self, along_m: float, v_north_mps: float, v_east_mps: float) -> None:
+        if along_m < self._start_m:
+            return
+        vg = math.hypot(v_north_mps, v_east_mps)
+        self._altitude.set_double_value(float(self.profile.altitude_ft(along_m)))
+        self._hdot_ff.set_double_value(self.profile.gradient(along_m) * vg)  # ft/s
+        self._kcas_cmd.set_double_value(self._kcas)
+
+
+def approach_vnav(fdm: jsbsim.FGFDMExec, scenario: Scenario, path: Path) -> Vnav | None:
+    """The vertical guidance of a scenario's approach; None when it flies none."""
+    ap = scenario.approach_procedure
+    if not ap.enabled:
+        return None
+    from imu_emulator.scenario import load_aircraft_settings
+
+    speed = float(load_aircraft_settings(scenario.aircraft.model)["approach_speed_kias"])
+    return Vnav(fdm, VerticalPath.of(ap, path, scenario.hold.altitude_ft, speed))
