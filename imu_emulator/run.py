@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from imu_emulator import scenario as scenario_io
+from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.flight import Flight, flight_summary, fly
 from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
@@ -157,6 +158,9 @@ def nav_summary(result: RunResult) -> dict:
         "east_error_m_at_outage_end": float(err.east_m[k_end]),
         "hal_exceeded": bool(horizontal[rows].max() > hal_m),
     })
+    if result.flight.vertical is not None:
+        out["approach_containment"] = segment_containment(
+            result.flight, nav.time_s, horizontal, result.scenario.approach_procedure.containment)
     return out
 
 
@@ -188,6 +192,7 @@ def verdict_table(summary_doc: dict) -> str:
         ("max horizontal error in outage", f"{nav['horizontal_error_m_max_in_outage']:.1f} m"),
         ("horizontal alert limit", f"{nav['hal_m']:.1f} m"),
         ("verdict", verdict),
+        *containment_rows(nav.get("approach_containment", [])),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
