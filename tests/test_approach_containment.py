@@ -94,3 +94,32 @@ def test_verdict_table_has_a_line_per_segment(approach_run):
             in line, line
         if s["exceeded"]:
             assert f"first exceeded at {s['first_exceedance_s']:.1f} s" in line, line
+
+
+APPROACH_SCENARIOS = ("paper_high_5cycles_approach", "paper_mid_5cycles_approach",
+                      "paper_low_5cycles_approach", "paper_jet_approach",
+                      "paper_mid_5cycles_approach_wind_30kt")
+
+
+@pytest.mark.parametrize("name", APPROACH_SCENARIOS)
+def test_approach_scenarios_load(name):
+    from imu_emulator import scenario
+
+    s = scenario.load(ROOT / "scenarios" / f"{name}.toml")
+    assert s.approach_procedure.enabled and s.hold.cycles == 5
+    assert [(w.start, w.end) for w in s.gps.outage] == [("hold_entry", "fix:MAPt")]
+
+
+@pytest.mark.slow
+def test_readme_answer_mid_class_fails_first_on_final_at_the_faf(tmp_path):
+    """The README's answer: after five cycles the mid-range class is contained on the initial
+    and intermediate segments and first exceeds containment entering the final, at the FAF
+    (10 NM from the IAF)."""
+    from imu_emulator import scenario
+    from imu_emulator.run import execute, summary
+
+    s = scenario.load(ROOT / "scenarios" / "paper_mid_5cycles_approach.toml")
+    doc = summary(execute(s, tmp_path / "mid.mcap"))
+    first = next(x for x in doc["nav"]["approach_containment"] if x["exceeded"])
+    assert first["segment"] == "final"
+    assert first["first_exceedance_nm_from_iaf"] == pytest.approx(10.0, abs=0.01)
