@@ -17,6 +17,7 @@ import numpy as np
 from imu_emulator import scenario as scenario_io
 from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.flight import Flight, flight_summary, fly
+from imu_emulator.flight.approach import approach_path_ne
 from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
@@ -206,6 +207,8 @@ def save_recording(result: RunResult, rrd_path: str | Path) -> Path:
     reference = None
     if result.flight is not None:
         reference = np.stack(result.flight.hold.racetrack_ne(), axis=1)
+        if result.flight.vertical is not None:  # the racetrack ends at the IAF
+            reference = np.vstack([reference, approach_path_ne(result.flight.path)])
     return save_rrd(load(result.mcap_path), rrd_path, reference_ne_m=reference,
                     hal_m=result.scenario.containment.hal_m)
 

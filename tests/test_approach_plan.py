@@ -4,11 +4,17 @@ procedure a scenario cannot fly."""
 
 import math
 
+import numpy as np
 import pytest
 
 from imu_emulator import scenario
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight.approach import NM_TO_M, VerticalPath, event_distance_m
+from imu_emulator.flight.approach import (
+    NM_TO_M,
+    VerticalPath,
+    approach_path_ne,
+    event_distance_m,
+)
 from imu_emulator.flight.plan import plan_flight
 
 TAS_MPS = 51.4  # 100 kt: the geometry does not depend on it beyond the turn radius
@@ -101,3 +107,12 @@ def test_fix_events_need_an_approach():
     with pytest.raises(ScenarioError, match="this flight flies no approach"):
         scenario.from_dict({"gps": {"outage": [{"start": "hold_entry", "end": "fix:FAF"}]}},
                            "case.toml")
+
+
+def test_map_reference_runs_from_the_iaf_along_the_course():
+    _, plan = planned(["approach_procedure.missed_approach=true"])
+    ne = approach_path_ne(plan.path)
+    assert ne[0] == pytest.approx([0.0, 0.0], abs=1e-6)
+    assert ne[-1] == pytest.approx([20.0 * NM_TO_M, 0.0], abs=1e-6)
+    assert np.abs(ne[:, 1]).max() < 1e-6
+    assert np.allclose(np.diff(ne[:, 0]), 100.0, rtol=0.01)
