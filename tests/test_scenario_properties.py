@@ -88,7 +88,8 @@ mutations = st.lists(st.sampled_from(KEYS + ["hold.nonsense", "nonsense", "imu.g
 
 
 def _string(text: str) -> str:
-    return json.dumps(text, ensure_ascii=False)  # a JSON string is a TOML basic string
+    # a JSON string is a TOML basic string, but for DEL, which TOML allows only escaped
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
 def _toml(value) -> str:
