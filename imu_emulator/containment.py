@@ -15,11 +15,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from imu_emulator.flight.approach import NM_TO_M, event_distance_m
+from imu_emulator.flight.approach import NM_TO_M, SEGMENTS, event_distance_m
 from imu_emulator.flight.approach_summary import along_cross, approach_segments
 
 if TYPE_CHECKING:
     from imu_emulator.flight.session import Flight
+    from imu_emulator.flight.truth import FlightEvent
     from imu_emulator.scenario import ApproachContainmentConfig
 
 
@@ -58,6 +59,20 @@ def segment_containment(flight: Flight, time_s: np.ndarray, horizontal_m: np.nda
                      first_exceedance_nm_from_iaf=(along - s_iaf) / NM_TO_M,
                      first_exceedance_nm_to_mapt=(s_mapt - along) / NM_TO_M)
     return out
+
+
+def containment_steps(events: tuple[FlightEvent, ...], limits: ApproachContainmentConfig,
+                      end_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The containment limit (m) stepping with the segments: (times, limits), a step at each
+    segment's start event flown, held to ``end_s``; empty without an approach."""
+    times = {e.message: e.time_s for e in events}
+    steps = [(times[event], getattr(limits, key) * NM_TO_M) for event, _, key in SEGMENTS
+             if event in times]
+    if not steps:
+        return np.empty(0), np.empty(0)
+    steps.append((end_s, steps[-1][1]))
+    time_s, limit_m = zip(*steps, strict=True)
+    return np.array(time_s), np.array(limit_m)
 
 
 def containment_rows(segments: list[dict]) -> list[tuple[str, str]]:

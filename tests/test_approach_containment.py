@@ -123,3 +123,18 @@ def test_readme_answer_mid_class_fails_first_on_final_at_the_faf(tmp_path):
     first = next(x for x in doc["nav"]["approach_containment"] if x["exceeded"])
     assert first["segment"] == "final"
     assert first["first_exceedance_nm_from_iaf"] == pytest.approx(10.0, abs=0.01)
+
+
+def test_containment_limit_steps_with_the_segments(approach_run, tmp_path):
+    from imu_emulator.containment import containment_steps
+    from imu_emulator.playback import save_rrd
+    from imu_emulator.scenario import ApproachContainmentConfig
+
+    _, log, _ = approach_run
+    t = event_times(log)
+    end = float(log.nav_error.time_s[-1])
+    time_s, limit_m = containment_steps(log.events, ApproachContainmentConfig(), end)
+    assert time_s.tolist() == [t["hold_exit"], t["fix:IF"], t["fix:FAF"], t["missed_approach"],
+                               end]
+    assert limit_m == pytest.approx([1852.0, 1852.0, 555.6, 1852.0, 1852.0])
+    assert save_rrd(log, tmp_path / "approach.rrd", hal_m=555.6).stat().st_size > 0

@@ -414,7 +414,8 @@ def test_blueprint_is_inside_the_rrd(flight):
     assert len(views) == 12, sorted(views)
     hal_view = f"Horizontal error vs HAL {playback.HAL_NPA_M:.0f} m"
     assert views[hal_view][0] == "TimeSeries"
-    assert sorted(views[hal_view][1]) == ["/nav/error/hal", "/nav/error/horizontal"]
+    assert sorted(views[hal_view][1]) == ["/nav/error/containment", "/nav/error/hal",
+                                          "/nav/error/horizontal"]
     assert views["North error, +-3 sigma"] == ("TimeSeries", ["/nav/error/north"])
     assert views["GPS to the filter"] == ("TimeSeries", ["/gps/available"])
     assert views["Track: truth, nav, GPS fixes, racetrack"][0] == "Map"

@@ -25,7 +25,8 @@ def default_blueprint(*, hal_m: float = HAL_NPA_M) -> rrb.Blueprint:
         rrb.Spatial3DView(origin="/world", name="Local ENU at the fix"),
         row_shares=[3, 2])
     right = rrb.Vertical(
-        plot(f"Horizontal error vs HAL {hal_m:.0f} m", "/nav/error/horizontal", "/nav/error/hal"),
+        plot(f"Horizontal error vs HAL {hal_m:.0f} m", "/nav/error/horizontal", "/nav/error/hal",
+             "/nav/error/containment"),
         rrb.Horizontal(*(plot(f"{a.capitalize()} error, +-3 sigma", f"/nav/error/{a}")
                          for a in ("north", "east", "down"))),
         rrb.Horizontal(plot("GPS to the filter", "/gps/available"),

@@ -12,8 +12,10 @@ triad on the true pose (``/world/aircraft``), and the filter's 3-sigma horizonta
 at the nav position (``/world/nav_sigma``; axis-aligned north/east, since the log carries the
 filter's 1-sigma per axis, not the north-east correlation). ``/nav/error/{north,east,down}``:
 error, +3 sigma, -3 sigma (three scalar columns); ``/nav/error/horizontal`` and the HAL line
-``/nav/error/hal``. ``/flight/{bank,heading}/{truth,nav}`` in degrees (heading as points, so
-the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while GPS reaches the filter.
+``/nav/error/hal``, with an approach its containment limit stepping with the segments
+``/nav/error/containment``. ``/flight/{bank,heading}/{truth,nav}`` in degrees (heading as
+points, so the 360 -> 0 wrap draws no line). ``/gps/available``: a step, 1 while GPS reaches
+the filter.
 ``/nav/filter/{gyro,accel}_bias``: the filter's bias estimates in deg/h and ug. ``/events``:
 the log's events as text entries (``error:*`` ERROR, ``gps_withheld`` WARN, others INFO).
 """
@@ -149,6 +151,18 @@ def _send_errors(s: _Sender, log: Log, hal_m: float) -> None:
             names=[f"HAL {hal_m:.0f} m"], colors=[LIMIT_RGB], widths=[2.0])
 
 
+def _send_containment(s: _Sender, log: Log, scenario) -> None:
+    """The approach's containment limit, stepping down and up with the segments, on the
+    horizontal error plot (nothing without an approach)."""
+    from imu_emulator.containment import containment_steps
+
+    time_s, limit_m = containment_steps(log.events, scenario.approach_procedure.containment,
+                                        float(log.nav_error.time_s[-1]))
+    if len(time_s):
+        _series(s, "/nav/error/containment", time_s, limit_m,
+                names=["approach containment (m)"], colors=[LIMIT_RGB], widths=[2.0], step=True)
+
+
 def _send_flight(s: _Sender, log: Log) -> None:
     for source, track, color in (("truth", log.truth_state, TRUTH_RGB), ("nav", log.nav, NAV_RGB)):
         _series(s, f"/flight/bank/{source}", track.time_s, track.roll_deg,
@@ -228,6 +242,7 @@ def build_recording(log: Log, *, reference_ne_m: np.ndarray | None = None,
     _send_map(sender, log, frame, reference_ne_m)
     _send_world(sender, log, frame, reference_ne_m)
     _send_errors(sender, log, hal_m)
+    _send_containment(sender, log, scenario)
     _send_flight(sender, log)
     _send_filter(sender, log)
     _send_events(sender, log)
