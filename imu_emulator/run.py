@@ -21,8 +21,10 @@ import numpy as np
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator import stopping
+from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.errors import LogWriteError
 from imu_emulator.flight import Flight, Truth, flight_summary, fly
+from imu_emulator.flight.approach import approach_path_ne
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.gnss import GnssFixes, first_outage_rows, known_outage_bounds, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
@@ -225,6 +227,9 @@ def nav_summary(result: RunResult) -> dict:
         "gps_false_alarm_probability": result.scenario.nav.monitor.false_alarm_probability,
         "gps_nis_gate": nis_gate(result.scenario.nav.monitor.false_alarm_probability),
     })
+    if result.flight.vertical is not None:
+        out["approach_containment"] = segment_containment(
+            result.flight, nav.time_s, horizontal, result.scenario.approach_procedure.containment)
     return out
 
 
@@ -284,6 +289,7 @@ def verdict_table(summary_doc: dict) -> str:
         ("GPS updates rejected", f"{nav['gps_rejected']} of {nav['gps_updates']}"),
         *_integrity_rows(summary_doc.get("integrity", {})),
         ("verdict", verdict),
+        *containment_rows(nav.get("approach_containment", [])),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
@@ -307,6 +313,8 @@ def save_recording(result: RunResult, rrd_path: str | Path) -> Path:
     reference = None
     if result.flight is not None:
         reference = np.stack(result.flight.hold.racetrack_ne(), axis=1)
+        if result.flight.vertical is not None:  # the racetrack ends at the IAF
+            reference = np.vstack([reference, approach_path_ne(result.flight.path)])
     return save_rrd(load(result.mcap_path), rrd_path, reference_ne_m=reference,
                     hal_m=result.scenario.containment.hal_m)
 

@@ -47,7 +47,7 @@ def default_blueprint(*, hal_m: float = HAL_NPA_M, zoom: float | None = None) ->
         row_shares=[3, 2])
     right = rrb.Vertical(
         plot(f"Horizontal error and HPL vs HAL {hal_m:.0f} m", "/nav/error/horizontal",
-             "/nav/integrity/hpl", "/nav/error/hal"),
+             "/nav/integrity/hpl", "/nav/error/hal", "/nav/error/containment"),
         rrb.Horizontal(*(plot(f"{a.capitalize()} error, +-3 sigma", f"/nav/error/{a}")
                          for a in ("north", "east", "down"))),
         rrb.Horizontal(plot("GPS to the filter", "/gps/available"),
