@@ -200,11 +200,11 @@ class GyroConfig:
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
     scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
     bias_deg_h: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
-    bias_instability_deg_h: list = spec(_zeros(3), shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_instability_deg_h: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
     bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
                                      doc="Gauss-Markov correlation time")
-    random_walk_deg_rh: list = spec(_zeros(3), shape=(3,), doc="ARW, deg/sqrt(h)")
-    rate_random_walk_deg_h_rh: list = spec(_zeros(3), shape=(3,), doc="deg/h/sqrt(h)")
+    random_walk_deg_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ARW, deg/sqrt(h)")
+    rate_random_walk_deg_h_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="deg/h/sqrt(h)")
     quantization_rad: float = spec(0.0, lo=0.0, doc="LSB of delta-theta")
     g_sensitivity_deg_h_g: list = spec(_zeros(3, 3), shape=(3, 3), doc="deg/h per g")
 
@@ -216,11 +216,11 @@ class AccelConfig:
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
     scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
     bias_ug: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
-    bias_instability_ug: list = spec(_zeros(3), shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_instability_ug: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
     bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
                                      doc="Gauss-Markov correlation time")
-    random_walk_mps_rh: list = spec(_zeros(3), shape=(3,), doc="VRW, m/s/sqrt(h)")
-    rate_random_walk_ug_rh: list = spec(_zeros(3), shape=(3,), doc="ug/sqrt(h)")
+    random_walk_mps_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="VRW, m/s/sqrt(h)")
+    rate_random_walk_ug_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ug/sqrt(h)")
     quantization_mps: float = spec(0.0, lo=0.0, doc="LSB of delta-v")
 
 

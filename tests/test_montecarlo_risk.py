@@ -32,7 +32,9 @@ def short_scenario(navigator: str, imu: dict, population: dict):
     return scenario_io.from_dict({
         "name": "short", "seed": 5, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
-        "imu": {"preset": "perfect", "rate_hz": 5.0, **imu}, "nav": {"output_hz": 1.0},
+        "imu": {"preset": "perfect", "rate_hz": 5.0, **imu},
+        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}},
+        "record": {"imu_ros_hz": 5.0},
         "montecarlo": {"navigator": navigator, "population": population}})
 
 

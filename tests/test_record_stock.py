@@ -122,8 +122,8 @@ def test_every_channel_decodes_and_the_summary_counts_are_right(stock):
                 "/events": len(flight.events) + 2, "/truth/pose": fixes,
                 "/nav/pose": fixes, "/tf": fixes}
     assert summary["iter_counts"] == expected
-    assert summary["stat_counts"] == expected
-    assert set(summary["topics"]) == set(expected)
+    assert summary["stat_counts"] == {**expected, "/nav/alarms": 0}  # no GPS fault: no alarm
+    assert set(summary["topics"]) == {*expected, "/nav/alarms"}
     assert summary["message_count"] == summary["streamed"] == sum(expected.values())
     assert summary["chunk_count"] == summary["chunk_indexes"] > len(expected)
     epoch = epoch_ns(synthetic.EPOCH_UTC)

@@ -181,8 +181,8 @@ def test_metadata_toml_reads_back_any_string(text):
     """Names and strings with control characters (tab, newline, DEL, NUL), quotes and
     backslashes: tomllib reads back exactly what was written."""
     s = dataclasses.replace(scenario.from_dict({}), name=text, epoch_utc=text)
-    assert tomllib.loads(scenario.to_toml(s))["name"] == text
-    assert _round_trip(s) == s
+    read = tomllib.loads(scenario.to_toml(s))
+    assert (read["name"], read["epoch_utc"]) == (text, text)  # loading would then refuse them
 
 
 def test_metadata_toml_escapes_the_reported_name():
