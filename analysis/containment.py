@@ -1,7 +1,7 @@
 """Containment: horizontal alert limits and the first time a horizontal error exceeds them.
 
-Limits (FACTS.md; RTCA DO-229 horizontal alert limits): en route 2 NM, terminal 1 NM,
-non-precision approach (NPA) 0.3 NM. The paper's concern is the NPA limit: "the
+Limits (RTCA DO-229 horizontal alert limits; docs/architecture.md, section 4): en route 2 NM,
+terminal 1 NM, non-precision approach (NPA) 0.3 NM. The paper's concern is the NPA limit: "the
 intermediate-quality IMU's 600-meter performance - which violates NPA containment requirements".
 """
 

@@ -27,12 +27,12 @@ relative. ``f1`` and ``f2`` are in radians (the program's multiplier 10 is 1e-4 
 program's constants stand: g = 9.8 m/s^2, Earth radius 6378137 m (the WGS-84 semi-major axis).
 
 Sign of the errors: with the project's gyro convention ``w_meas = (I + M) w``, ``M[0][2] = f1``,
-``M[1][2] = f2`` (DESIGN.md), the program's ``psi`` is the rotation of the computed frame from the
-true one, ``C_nb_computed = (I + [psi x]) C_nb``, and ``rerr``/``verr`` are computed minus true,
-i.e. nav minus truth (tests/test_farrell1999.py checks this against a direct integration of the
-misaligned gyros). The program plots its "path estimated on last cycle" as reference MINUS
-``rerr``; :class:`Farrell1999Result` keeps that path as the program computes it, so the path an
-INS under the project's convention believes is reference PLUS error.
+``M[1][2] = f2`` (docs/architecture.md, Conventions), the program's ``psi`` is the rotation of the
+computed frame from the true one, ``C_nb_computed = (I + [psi x]) C_nb``, and ``rerr``/``verr`` are
+computed minus true, i.e. nav minus truth (tests/test_farrell1999.py checks this against a direct
+integration of the misaligned gyros). The program plots its "path estimated on last cycle" as
+reference MINUS ``rerr``; :class:`Farrell1999Result` keeps that path as the program computes it, so
+the path an INS under the project's convention believes is reference PLUS error.
 
 Repairs of the OCR'd listing
 ----------------------------

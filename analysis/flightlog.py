@@ -15,7 +15,8 @@ to judge them, rebuilt from the log alone (no flight is flown again, JSBSim is n
   with the airspeed JSBSim trimmed to at the fix, which the flown mean matches to a few
   centimetres per second, so the turn radius and leg length agree to ~0.1 %.
 * the paper's misalignments: ``f1 = imu.gyro.misalignment[0][2]`` (roll gyro senses yaw rate),
-  ``f2 = imu.gyro.misalignment[1][2]`` (pitch gyro), DESIGN.md's convention.
+  ``f2 = imu.gyro.misalignment[1][2]`` (pitch gyro), the convention of docs/architecture.md
+  (Conventions).
 """
 
 import tomllib

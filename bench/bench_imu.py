@@ -9,7 +9,7 @@ slice, reused from slice to slice with ``out=``), as the Monte Carlo does.
 References, measured in the same process: NumPy's ``Generator.standard_normal`` filling the
 same number of normals, on one thread and on one thread per core (the floor of any
 implementation built on NumPy's generators; the second also shows how much of the cores the
-machine grants at that moment). Target (issue 3): >= 5 million samples*runs/s on 2 cores.
+machine grants at that moment). Target: >= 5 million samples*runs/s on 2 cores.
 
 Run: ``.venv/bin/python bench/bench_imu.py``
 """

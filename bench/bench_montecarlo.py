@@ -17,7 +17,7 @@ References measured in the same process, so the ratios survive a noisy machine:
 
 A stage breakdown of one batch (draw + models; IMU, navigation and summary, which one kernel
 does run by run) shows where the time goes.
-Targets (issue 8) on 2 cores: >= 10 million/s free-inertial, >= 1 million/s with the
+Targets on 2 cores: >= 10 million/s free-inertial, >= 1 million/s with the
 filter.
 
 Run: ``.venv/bin/python bench/bench_montecarlo.py [runs]``

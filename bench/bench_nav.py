@@ -11,12 +11,13 @@ to quaternion, quaternion to DCM, dv rotated to NED, cumulative sums for velocit
 attitude angle). It is not a navigator; it is the speed of NumPy streaming the same arrays on
 this machine at this moment, so the ratio survives a noisy machine better than the figure;
 "cores used" (CPU time / wall time) shows how much of the 2 cores the machine granted.
-Targets (issue 4): >= 1,000,000 samples/s mechanization alone, >= 200,000 samples/s with the
+Targets: >= 1,000,000 samples/s mechanization alone, >= 200,000 samples/s with the
 15-state filter (single run). The batch rows show navigate_batch (whole NavSolutions per run);
-issue 8's Monte Carlo targets are measured by bench_montecarlo.py on the engine's fused
+the Monte Carlo targets (>= 10 million samples*runs/s free-inertial, >= 1 million/s with
+the filter, on 2 cores) are measured by bench_montecarlo.py on the engine's fused
 navigate-and-summarize kernel, which keeps only each run's summary.
 
-Integrity (issue target: at most 1.2x the filter): the chi-square gate runs inside the kernel
+Integrity (target: at most 1.2x the filter): the chi-square gate runs inside the kernel
 on every GPS update (one 6-term sum each, always on); the row "15-state + protection levels"
 adds the per-epoch HPL/VPL and MI/HMI/unavailable flags of imu_emulator.nav.integrity over the
 filter's output (the true errors given), and its ratio to the 15-state row of the same run is

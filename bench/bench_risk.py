@@ -7,7 +7,7 @@ Reference measured in the same run: the full engine's plain Monte Carlo speed (u
 second, the spec's population, the scenario's navigator) over ``REFERENCE_RUNS`` units after
 one flight; the runs plain Monte Carlo needs to bound 1e-7 with 95% confidence and no
 exceedance, (1 - risk)^N <= 0.05, are then N = 3.0e7, and their time divided by the spec's
-wall time is the ratio printed. Target (issue): the spec in under 30 s wall on 2 cores.
+wall time is the ratio printed. Target: the spec in under 30 s wall on 2 cores.
 
 Run: ``.venv/bin/python bench/bench_risk.py``
 """

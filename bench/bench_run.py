@@ -2,7 +2,7 @@
 imports and numba cache loads included) against stepping the same JSBSim model bare for the
 same simulated time, in this process; plus the log's size per flight hour.
 
-Targets (issue 5): ratio <= 2.0 (stretch 1.3); log <= 30 MB per flight hour at 100 Hz.
+Targets: ratio <= 2.0 (stretch 1.3); log <= 30 MB per flight hour at 100 Hz.
 
     .venv/bin/python bench/bench_run.py [--repeat N]
 """

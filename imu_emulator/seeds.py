@@ -1,5 +1,6 @@
-"""One random generator per stage, all derived from the scenario seed (DESIGN.md: same scenario
-and seed give byte-identical logs; a stage's draws do not depend on what other stages drew)."""
+"""One random generator per stage, all derived from the scenario seed (docs/architecture.md,
+Conventions: same scenario and seed give byte-identical logs; a stage's draws do not depend on
+what other stages drew)."""
 
 import numpy as np
 

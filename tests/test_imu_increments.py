@@ -11,8 +11,8 @@ from imu_emulator.imu import ImuModel, ideal_increments, measure
 from imu_emulator.scenario import ImuConfig
 from imu_emulator.units import ARCSEC_TO_RAD, DEG_TO_RAD, RAD_TO_ARCSEC
 
-STATIONARY_RTOL = 1e-9  # the bound for a perfect IMU parked on the ground
-ATTITUDE_TOL_ARCSEC = 1.0  # the bound for the perfect IMU over a whole flight
+STATIONARY_RTOL = 1e-9  # the acceptance bound for a perfect IMU parked on the ground
+ATTITUDE_TOL_ARCSEC = 1.0  # the acceptance bound for the perfect IMU over a whole flight
 
 
 def synthetic_truth(w_ib_b: np.ndarray, f_b: np.ndarray, dt_s: float,

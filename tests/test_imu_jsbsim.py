@@ -1,6 +1,6 @@
 """A perfect IMU derived from JSBSim flights, integrated by an independent simple strapdown
-navigator written here, reproduces the truth: the attitude to < 1 arcsec over the whole flight
-(issue 3), and the velocity and position, which is what fixes the accelerometer convention of
+navigator written here, reproduces the truth: the attitude to < 1 arcsec over the whole flight,
+and the velocity and position, which is what fixes the accelerometer convention of
 :mod:`imu_emulator.imu.increments`.
 
 Flights: the default scenario (c172p, 5-cycle hold, 1320 s; marked slow, ~20 s with the
@@ -20,7 +20,7 @@ from imu_emulator.imu import ImuSamples, emulate
 from imu_emulator.scenario import ImuConfig
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
-ATTITUDE_TOL_ARCSEC = 1.0  # the issue's bound, over the whole flight
+ATTITUDE_TOL_ARCSEC = 1.0  # the acceptance bound, over the whole flight
 POSITION_TOL_M = 0.3  # measured 0.09 m; the step-sum accelerometer convention drifts to 0.8 m
 VELOCITY_TOL_MPS = 2e-3  # measured 1e-4 m/s
 

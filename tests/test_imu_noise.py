@@ -18,7 +18,7 @@ from imu_emulator.imu import (
 from imu_emulator.scenario import AccelConfig, GyroConfig, ImuConfig
 from imu_emulator.seeds import stage_seed
 
-ARW_ADEV_RTOL = 0.05  # the bound: Allan deviation at 1 s within 5 % of N / 60
+ARW_ADEV_RTOL = 0.05  # the acceptance bound: Allan deviation at 1 s within 5 % of N / 60
 RRW_ADEV_RTOL = 0.05  # measured spread of this estimate: 0.6 % (tau 10 s), 1.4 % (100 s)
 GM_VARIANCE_RTOL = 0.05  # measured spread 1.1 %
 GM_CORRELATION_RTOL = 0.12  # measured spread 2.7 % at one correlation time

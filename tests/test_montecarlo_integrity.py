@@ -5,7 +5,7 @@ Clopper-Pearson interval, and the units' average horizontal NEES under its 95 % 
 every epoch (the filter is not overconfident). It is also under the lower bound (1.2-1.6
 against 2 expected over 100 units): the filter is pessimistic. The cause is not established
 (a navigation-grade unit carrying the floor's noise, initial errors drawn from P0, read 0.2-1.6
-too), so the issue's "NEES inside its bounds" is not shown."""
+too), so "NEES inside its bounds" is not shown."""
 
 import numpy as np
 import pytest

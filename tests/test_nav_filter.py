@@ -93,7 +93,7 @@ def hold():
     return fly(racetrack(5, lead_s=120.0, tail_s=60.0))
 
 
-ATOL_HOLD_HORIZONTAL_M = 1.0  # the issue's stretch goal
+ATOL_HOLD_HORIZONTAL_M = 1.0  # the stretch goal
 ATOL_HOLD_VERTICAL_M = 5.0
 
 
@@ -140,7 +140,8 @@ def test_free_inertial_tilt_oscillates_at_the_schuler_period():
     """At rest, 100 urad initial tilt, no GPS (baro only, which corrects the vertical channel
     alone): the horizontal error swings as R tilt (1 - cos(w_s t)), peaking at 2 R tilt. The
     period, from peak to peak and from the start to the first zero, is 2 pi sqrt(R / g) =
-    84.4 min (paper; FACTS.md) within 1%, and within 0.3% of the closed form at this latitude.
+    84.4 min (the Schuler period of the paper's W = sqrt(g/R)) within 1%, and within 0.3% of
+    the closed form at this latitude.
     (Later zeros are not clean: the Foucault rotation at Omega sin(lat) and the Earth-rate
     coupling of the tilt leave tens of metres at them.)"""
     duration_s = 3 * 5070.0 + 300.0

@@ -25,7 +25,7 @@ from imu_emulator.scenario import FilterConfig, NavConfig
 pytestmark = pytest.mark.slow
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
-ATOL_HOLD_HORIZONTAL_M = 1.0  # the issue asks < 5 m, stretch < 1 m
+ATOL_HOLD_HORIZONTAL_M = 1.0  # required < 5 m, stretch < 1 m
 ATOL_HOLD_VERTICAL_M = 5.0
 ATOL_CHAIN_M = 0.1  # truth -> ideal increments -> mechanization, whole flight
 

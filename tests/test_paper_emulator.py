@@ -43,7 +43,7 @@ WIND_30_KT = ROOT / "scenarios" / "paper_wind_30kt.toml"
 LINEAR_REL_TOL = 0.015
 EXTENDED_REL_TOL = 0.03  # the model with ModelTerms against the emulator, each axis
 F = 1e-4
-MODEL_REL_TOL = 0.15  # the "within 15 %"
+MODEL_REL_TOL = 0.15  # the acceptance bound: within 15 %
 ONE_TERM_RATIO = 10.0  # "the other component at least 10x smaller"
 STRAIGHT_MIN = 10.0  # M = 10 minutes after the turn
 

@@ -217,7 +217,8 @@ class InitialState:
 
 def trim_and_engage(fdm: jsbsim.FGFDMExec, settings: AircraftSettings,
                     init: InitialState) -> None:
-    """Initial conditions (order matters: FACTS.md), trim, integrators, turbulence, autopilot.
+    """Initial conditions (order matters: docs/architecture.md, JSBSim), trim, integrators,
+    turbulence, autopilot.
 
     Raises FlightError when JSBSim cannot trim the aircraft at this speed and altitude.
     """
@@ -297,7 +298,8 @@ def _add_wind(fdm: jsbsim.FGFDMExec, wind_n_mps: float, wind_e_mps: float) -> No
 
 
 def property_nodes(fdm: jsbsim.FGFDMExec, names: tuple[str, ...]) -> list:
-    """Cached property nodes (FACTS.md: ~25 ns a read); FlightError naming any missing."""
+    """Cached property nodes (~25 ns a read, measured: docs/architecture.md, JSBSim);
+    FlightError naming any missing."""
     manager = fdm.get_property_manager()
     nodes = [manager.get_node(name) for name in names]
     missing = [n for n, node in zip(names, nodes, strict=True) if node is None]

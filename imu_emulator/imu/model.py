@@ -1,7 +1,7 @@
 """The IMU error model in SI units, built once from the scenario's ``[imu]`` table.
 
-Sensor equations (DESIGN.md convention; Groves 2013 ch. 4, inertial-sensor error model), per
-IMU interval of length dt, in the IMU sensing axes s::
+Sensor equations (docs/architecture.md, Conventions; Groves 2013 ch. 4, inertial-sensor error
+model), per IMU interval of length dt, in the IMU sensing axes s::
 
     w_meas = (I + S_g + M_g) C_sb w_ib_b + G_g C_sb f_b + b_g + b_gm_g(t) + b_rrw_g(t) + n_g
     f_meas = (I + S_a + M_a) C_sb f_b                   + b_a + b_gm_a(t) + b_rrw_a(t) + n_a

@@ -1,5 +1,5 @@
 """Monte Carlo over IMU error populations: the containment risk of a spec, and the spec for a
-risk (issue 8; the paper's closing question, "what are the statistics?").
+risk (the paper's closing question, "what are the statistics?").
 
 The flight is flown once; N realizations of the IMU are drawn from a population (each error
 term a distribution over units: :mod:`.population`) and navigated over it, vectorized over the

@@ -449,7 +449,7 @@ def inject(s, aux, dx, n_imu, work9, work10):
 def compensation(aux, Kg, Ka):
     """Kg = (I + diag(sg) + M)^-1 (adjugate / determinant) and Ka = 1 / (1 + sa), so that
     w = Kg (w_meas - bg) and f = Ka (f_meas - ba) invert the sensor model
-    w_meas = (I + S + M) w + b (DESIGN.md misalignment convention)."""
+    w_meas = (I + S + M) w + b (docs/architecture.md, Conventions)."""
     a00, a11, a22 = 1.0 + aux[6], 1.0 + aux[7], 1.0 + aux[8]
     a01, a02, a10, a12, a20, a21 = aux[12], aux[13], aux[14], aux[15], aux[16], aux[17]
     c00 = a11 * a22 - a12 * a21

@@ -3,7 +3,8 @@
 ``imu_emulator.NavState``, ``NavError``, ``ImuSamples``, ``NavInnovation`` and ``NavFilter`` are
 described by a ``FileDescriptorProto`` made here from the track dataclasses of :mod:`.tracks`
 (their field order is the field numbering) and turned into message classes with
-``message_factory.GetMessageClass`` in a private descriptor pool (no generated ``_pb2``; FACTS.md).
+``message_factory.GetMessageClass`` in a private descriptor pool (no generated ``_pb2``;
+docs/architecture.md, MCAP).
 Each MCAP schema record embeds a serialized ``FileDescriptorSet`` holding the message's file and
 every file it depends on, which is what the stock protobuf decoders (mcap-protobuf-support,
 Foxglove, Rerun) need. ``/imu/ros`` uses ROS 2 ``sensor_msgs/msg/Imu`` (``ros2msg`` text with its

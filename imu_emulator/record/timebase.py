@@ -1,5 +1,6 @@
 """The log's one time base: ``time_s`` from scenario start <-> MCAP ``log_time`` in integer
-nanoseconds since the Unix epoch, counted from the scenario's UTC epoch (DESIGN.md, Time).
+nanoseconds since the Unix epoch, counted from the scenario's UTC epoch (docs/architecture.md,
+Conventions).
 
 Every message time of the log goes through :func:`log_time_ns`; its arguments are keyword-only so
 that a time in seconds and an epoch in nanoseconds cannot be swapped.

@@ -3,7 +3,8 @@
 The field names and order of each dataclass ARE the protobuf message (``imu_emulator.<Name>``,
 field numbers 1, 2, ... in this order, see :mod:`.schemas`), so what the reader returns is named
 and unit-suffixed exactly as any MCAP tool shows the channel. Units are those of the names: the
-log is an edge of the package (DESIGN.md), where degrees are allowed for people and viewers.
+log is an edge of the package (docs/architecture.md, Conventions), where degrees are allowed for
+people and viewers.
 """
 
 from dataclasses import dataclass, fields
