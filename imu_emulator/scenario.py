@@ -529,7 +529,8 @@ def _resolve_preset(raw: dict, source: str) -> dict:
     assumed = nav.get("assumed_imu", {}) if isinstance(nav, dict) else None
     if isinstance(assumed, dict):
         belief = assumed.get("preset", "datasheet")
-        base = DATASHEETS[name] if belief == "datasheet" else PRESETS.get(belief, {})
+        known = isinstance(belief, str) and belief in PRESETS  # others: refused by its spec
+        base = DATASHEETS[name] if belief == "datasheet" else PRESETS[belief] if known else {}
         merged["nav"] = {**nav, "assumed_imu": _deep_merge(base, assumed)}
     return merged
 
