@@ -31,7 +31,8 @@ test-browser: $(STAMP)
 	$(VENV)/bin/pytest -q -m "browser"
 
 bench: $(STAMP)
-	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+	@# two benchmarks write the tests' synthetic log (tests/support, not shipped)
+	for b in bench/bench_*.py; do PYTHONPATH=tests $(PY) $$b || exit 1; done
 
 # the README's figures from the default scenario (needs chromium: apt-get install -y chromium)
 figures: $(STAMP)

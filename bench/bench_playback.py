@@ -1,15 +1,15 @@
 """Benchmark: building the Rerun recording of a 5-cycle log (decoding the log excluded).
 
 The log is ``--log LOG.mcap`` (e.g. ``runs/default.mcap`` from ``make run``) or, by default, a
-synthetic flight of the default scenario's length written by the record stage's own synthetic
-writer (:mod:`imu_emulator.record.synthetic`: truth and nav at 10 Hz, GPS at 1 Hz, 23 min).
+synthetic flight of the default scenario's length written by the tests' synthetic writer
+(``tests/support/synthetic.py``: truth and nav at 10 Hz, GPS at 1 Hz, 23 min).
 Timed, best of ``--repeat``: ``build_recording`` (every ``send_columns`` into the recording's
 buffer) and ``save_rrd`` (build, blueprint, encode and write the file). Reference, in the same
 run: one bare ``rr.send_columns`` per channel of the same scalars (every double of /truth/state,
 /nav/state, /nav/error, /nav/filter as one Scalars column), the floor any recording of the log
 pays; and the log's decoding (``record.load``) for scale.
 
-    .venv/bin/python bench/bench_playback.py [--log LOG.mcap] [--repeat N]
+    PYTHONPATH=tests .venv/bin/python bench/bench_playback.py [--log LOG.mcap] [--repeat N]
 """
 
 import argparse
@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
+from support import synthetic  # tests/support: test scaffolding, not shipped
 
 from imu_emulator import playback
-from imu_emulator.record import load, synthetic
+from imu_emulator.record import load
 from imu_emulator.record.tracks import double_fields
 
 FIVE_CYCLES_S = 23 * 60.0  # 2 min inbound + 5 x 4 min racetrack + 1 min: the default scenario

@@ -6,7 +6,9 @@ by ``LogWriter`` with the default record options; the same messages
 are then written one by one with the stock ``mcap.writer.Writer.add_message`` (payloads ready,
 so only the stock framing, chunking and compression are timed), in the same run, for the ratio.
 
-    .venv/bin/python bench/bench_record.py [--repeat N]
+    PYTHONPATH=tests .venv/bin/python bench/bench_record.py [--repeat N]
+
+(the synthetic stage values are the tests' ``tests/support/synthetic.py``).
 """
 
 import argparse
@@ -17,8 +19,9 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 from mcap.writer import Writer
+from support import synthetic  # tests/support: test scaffolding, not shipped
 
-from imu_emulator.record import LogWriter, load, package_versions, synthetic
+from imu_emulator.record import LogWriter, load, package_versions
 
 FLIGHT_S = 23 * 60.0
 RUN_OPTIONS = {"fix_hz": 1.0}  # the default record.* keys LogWriter does not default to

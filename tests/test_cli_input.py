@@ -10,11 +10,12 @@ import time
 from pathlib import Path
 
 import pytest
+from support import synthetic
 
 from imu_emulator import __version__
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.numba_cache import cache_dir
-from imu_emulator.record import LogWriter, package_versions, synthetic
+from imu_emulator.record import LogWriter, package_versions
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT = str(REPO / "scenarios" / "default.toml")

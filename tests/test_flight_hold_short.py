@@ -15,8 +15,8 @@ CROSS_TRACK_RMS_M = 50.0
 
 
 @pytest.fixture(scope="module")
-def flight():
-    return fly(scenario.from_dict({"name": "short", "hold": {"cycles": 1}}))
+def flight(short_flight):
+    return short_flight
 
 
 def test_events_in_contract_order(flight):

@@ -77,11 +77,8 @@ def worst(name: str, delta: np.ndarray, time_s: np.ndarray) -> tuple[float, str]
 
 
 @pytest.fixture(scope="module")
-def truth():
-    flight = fly(scenario.from_dict({"name": "truth", "hold": {"cycles": 1},
-                                     "approach": {"minutes_to_fix": 0.5}}))
-    assert flight.error is None
-    return flight.truth
+def truth(short_flight):
+    return short_flight.truth
 
 
 def test_time_axis_starts_at_zero_on_the_jsbsim_step(truth):

@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
-from test_nav_trajectories import fly, racetrack
+from support.kinematic import fly, racetrack
 
 from imu_emulator import earth
 from imu_emulator.errors import ScenarioError

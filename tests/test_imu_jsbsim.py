@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numba import njit
-from test_imu_increments import attitude_error_arcsec
+from support.attitude import attitude_error_arcsec
 
 from imu_emulator import earth, rotations, scenario
 from imu_emulator.flight import fly
@@ -25,17 +25,13 @@ POSITION_TOL_M = 0.3  # measured 0.09 m; the step-sum accelerometer convention d
 VELOCITY_TOL_MPS = 2e-3  # measured 1e-4 m/s
 
 
-FLIGHTS = {
-    "hold-5-cycles": lambda: scenario.load(DEFAULT_SCENARIO),
-    "hold-1-cycle": lambda: scenario.from_dict({"name": "short", "hold": {"cycles": 1},
-                                                "approach": {"minutes_to_fix": 0.5}}),
-}
-
-
 @pytest.fixture(scope="module", params=[
     pytest.param("hold-5-cycles", marks=pytest.mark.slow), "hold-1-cycle"])
 def truth(request):
-    flight = fly(FLIGHTS[request.param]())
+    """The default scenario's five cycles (slow), or the session's one-cycle flight."""
+    if request.param == "hold-1-cycle":
+        return request.getfixturevalue("short_flight").truth
+    flight = fly(scenario.load(DEFAULT_SCENARIO))
     assert flight.error is None
     return flight.truth
 

@@ -4,6 +4,7 @@ reproducibility, run i of a batch = the single run of its seed)."""
 
 import numpy as np
 import pytest
+from support import synthetic
 
 from imu_emulator import scenario
 from imu_emulator.imu import (
@@ -236,10 +237,8 @@ def test_a_generator_draws_one_reproducible_realization():
 
 
 def test_emulate_wires_the_imu_stage_seed():
-    from test_imu_increments import synthetic_truth  # the sibling file's Truth builder
-
     rng = np.random.default_rng(1)
-    truth = synthetic_truth(rng.normal(size=(401, 3)), rng.normal(size=(401, 3)), 1.0 / 200.0)
+    truth = synthetic.rates_truth(rng.normal(size=(401, 3)), rng.normal(size=(401, 3)), 1.0 / 200.0)
     direct = measure(ideal_increments(truth, 100.0), ImuModel.from_config(TACTICAL),
                      stage_seed(9, "imu"))
     assert emulate(truth, TACTICAL, 9).dtheta_b.tobytes() == direct.dtheta_b.tobytes()

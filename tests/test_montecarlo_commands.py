@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from support.scenarios import MONTECARLO_SHORT
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight import fly
@@ -17,38 +18,12 @@ from imu_emulator.montecarlo.engine import RESULT_FIELDS
 
 OUTAGE_TOL_MIN = 0.1  # entry/exit at the fix within a few seconds of the planned cycle
 
-SHORT = """\
-name = "short"
-seed = 2
-[hold]
-cycles = 1
-[approach]
-minutes_to_fix = 0.5
-[imu]
-preset = "perfect"
-rate_hz = 5.0
-[nav]
-output_hz = 1.0
-filter.covariance_rate_hz = 5.0
-[record]
-imu_ros_hz = 5.0
-[[gps.outage]]
-start = "hold_entry"
-end = "hold_exit"
-[containment]
-hal_m = 40.0
-[montecarlo]
-navigator = "free_inertial"
-[montecarlo.population.gyro.misalignment]
-dist = "normal"
-sigma = 1e-4
-"""
 
 
 @pytest.fixture
 def short_file(tmp_path):
     path = tmp_path / "short.toml"
-    path.write_text(SHORT)
+    path.write_text(MONTECARLO_SHORT)
     return path
 
 
@@ -93,7 +68,7 @@ def test_bad_population_stops_before_flying(short_file, tmp_path, flights):
 def test_spec_command_writes_the_answer(short_file, tmp_path, capsys):
     with pytest.raises(ScenarioError, match="montecarlo.population: spec draws its own"):
         commands.spec_command(str(short_file), hal_m=40.0, risk=0.05, out_dir=str(tmp_path))
-    short_file.write_text(SHORT.split("[montecarlo.population")[0])
+    short_file.write_text(MONTECARLO_SHORT.split("[montecarlo.population")[0])
     assert commands.spec_command(str(short_file), hal_m=40.0, risk=0.05, runs=60,
                                  out_dir=str(tmp_path), engine="full") == 0
     doc = json.loads((tmp_path / "short.spec.json").read_text())
@@ -107,7 +82,7 @@ def test_spec_command_writes_the_answer(short_file, tmp_path, capsys):
 def test_spec_on_the_linear_engine_from_the_command_line(short_file, tmp_path):
     """A real ``imu-emulator spec`` process at a risk of 1e-6: the linear engine's answer and
     the full engine's confirmation, both printed, the JSON written."""
-    short_file.write_text(SHORT.split("[montecarlo.population")[0])
+    short_file.write_text(MONTECARLO_SHORT.split("[montecarlo.population")[0])
     done = subprocess.run(
         [str(Path(sys.executable).with_name("imu-emulator")), "spec", str(short_file),
          "--risk", "1e-6", "--directions", "2000", "--confirm-units", "60", "--out",

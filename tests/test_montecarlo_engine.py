@@ -46,8 +46,9 @@ def short_scenario(**sections) -> scenario_io.Scenario:
 
 
 @pytest.fixture(scope="module")
-def flight():
-    return fly(short_scenario())
+def flight(short_flight):
+    """short_scenario()'s flight: its seed and GPS keys do not reach the still-air flight."""
+    return short_flight
 
 
 def single_run(s, flight, gyro_misalignment, accel_bias_ug, run, use_filter, filter_imu):

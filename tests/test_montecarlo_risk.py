@@ -11,7 +11,6 @@ import pytest
 from scipy import optimize, stats
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.linear import linear_map, outage_errors, unit_values
@@ -39,8 +38,10 @@ def short_scenario(navigator: str, imu: dict, population: dict):
 
 
 @pytest.fixture(scope="module")
-def flight():
-    return fly(short_scenario("free_inertial", {}, {}))
+def flight(short_flight):
+    """short_scenario()'s flight: its seed, IMU and nav keys do not reach the still-air
+    flight."""
+    return short_flight
 
 
 @pytest.fixture(scope="module")

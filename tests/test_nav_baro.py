@@ -4,7 +4,7 @@ at the configured rate, reproducible from the seed."""
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
-from test_nav_trajectories import fly, racetrack
+from support.kinematic import fly, racetrack
 
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.scenario import BaroConfig

@@ -14,8 +14,8 @@ import dataclasses
 import numpy as np
 import pytest
 from scipy.stats import chi2
-from test_nav_filter import Tactical
-from test_nav_trajectories import fly, racetrack
+from support.kinematic import fly, racetrack
+from support.tactical import Tactical
 
 from imu_emulator.gnss import make_fixes
 from imu_emulator.nav import initial_state, make_baro, navigate_batch, navigation_errors

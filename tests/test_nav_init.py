@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from test_nav_trajectories import fly, racetrack
+from support.kinematic import fly, racetrack
 
 from imu_emulator.gnss import make_fixes
 from imu_emulator.imu import ImuModel

@@ -6,13 +6,11 @@ import dataclasses
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from test_nav_trajectories import (
+from support.kinematic import (
     ALT0_M,
     LAT0_RAD,
     LON0_RAD,
     flight_from,
-    fly,
-    racetrack,
     stationary,
     stationary_increments,
 )
@@ -205,14 +203,14 @@ ATOL_HOLD_ATTITUDE_RAD = 2e-8
 
 
 @pytest.fixture(scope="module")
-def hold_flight():
-    return fly(racetrack(5, lead_s=60.0))
+def hold_flight(kinematic_hold):
+    return kinematic_hold
 
 
 def test_free_inertial_racetrack_with_exact_increments(hold_flight):
-    """5 racetrack cycles (21 min) free-inertial from exact increments at 100 Hz: the
-    mechanization's own error stays at centimetres, the (undamped) vertical channel at
-    millimetres."""
+    """2 min straight, 5 racetrack cycles, 1 min straight (23 min) free-inertial from exact
+    increments at 100 Hz: the mechanization's own error stays at centimetres, the (undamped)
+    vertical channel at millimetres."""
     out = mechanize(hold_flight.imu, state_from_truth(hold_flight.truth, 0.0))
     idx, e = _errors(hold_flight, out, every=100)
     t = hold_flight.imu.time_s[idx]

@@ -12,13 +12,13 @@ import termios
 from pathlib import Path
 
 import pytest
-from test_montecarlo_commands import SHORT as MONTE_CARLO_SHORT
+from support.scenarios import MONTECARLO_SHORT
 
 from imu_emulator.progress import Stage
 
 COMMAND = str(Path(sys.executable).parent / "imu-emulator")
 # the Monte Carlo tests' short case, at 20 Hz and in several batches, so the runs bar moves
-SHORT = (MONTE_CARLO_SHORT.replace("rate_hz = 5.0", "rate_hz = 20.0")
+SHORT = (MONTECARLO_SHORT.replace("rate_hz = 5.0", "rate_hz = 20.0")
          .replace('navigator = "free_inertial"',
                   'navigator = "free_inertial"\nbatch_memory_mb = 16.0'))
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
+from support import synthetic
 
 from imu_emulator.errors import LogError, LogWriteError
 from imu_emulator.flight.truth import FlightEvent
@@ -19,7 +20,6 @@ from imu_emulator.record import (
     load,
     nav_error,
     package_versions,
-    synthetic,
 )
 from imu_emulator.record.timebase import epoch_ns, log_time_ns
 from imu_emulator.record.writer import decimation_rows

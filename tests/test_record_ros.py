@@ -3,10 +3,11 @@ and covariances of the mean against the spread of real noisy IMU realizations.""
 
 import numpy as np
 import pytest
+from support import synthetic
 
 from imu_emulator import scenario
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
-from imu_emulator.record import ros, synthetic
+from imu_emulator.record import ros
 
 PER_BLOCK = 10  # 100 Hz samples averaged to 10 Hz
 DURATION_S = 3000.0  # 30000 blocks: the variance of each axis within 0.8 % (1 sigma)

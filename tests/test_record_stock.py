@@ -16,8 +16,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
+from support import synthetic
 
-from imu_emulator.record import nav_error, synthetic
+from imu_emulator.record import nav_error
 from imu_emulator.record.timebase import epoch_ns, log_time_ns
 from imu_emulator.record.writer import decimation_rows
 from imu_emulator.units import RAD_TO_DEG

@@ -12,14 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..flight.truth import FlightEvent, Truth
-from ..gnss import GnssFixes
-from ..imu.samples import ImuSamples
-from ..nav.integrity import IntegrityEpochs, integrity_epochs
-from ..nav.solution import NavSolution
-from ..rotations import euler_to_quat_stack
-from .tracks import ErrorTrack
-from .writer import LogWriter, package_versions
+from imu_emulator.flight.truth import FlightEvent, Truth
+from imu_emulator.gnss import GnssFixes
+from imu_emulator.imu.samples import ImuSamples
+from imu_emulator.nav.integrity import IntegrityEpochs, integrity_epochs
+from imu_emulator.nav.solution import NavSolution
+from imu_emulator.record.tracks import ErrorTrack
+from imu_emulator.record.writer import LogWriter, package_versions
+from imu_emulator.rotations import euler_to_quat_stack
 
 FIX_LAT_RAD, FIX_LON_RAD = np.deg2rad(40.0), np.deg2rad(-105.0)
 EPOCH_UTC = "2026-06-01T12:00:00Z"
@@ -44,6 +44,20 @@ def truth(duration_s: float, *, dt_s: float = 1.0 / 200.0) -> Truth:
                  f_b=np.tile([0.0, 0.0, -9.81], (len(t), 1)),
                  pressure_altitude_m=np.full_like(t, _ALT_M), tas_mps=np.full_like(t, _SPEED_MPS),
                  kias=np.full_like(t, 110.0), dt_s=dt_s, epoch_utc=EPOCH_UTC)
+
+
+def rates_truth(w_ib_b: np.ndarray, f_b: np.ndarray, dt_s: float,
+                    q_ib: np.ndarray | None = None, lat_rad: float = 0.0) -> Truth:
+    """A Truth carrying the given body rates and specific forces; the other channels are
+    placeholders of the right shape (the IMU stage reads only these, q_ib for checks)."""
+    n = w_ib_b.shape[0]
+    zeros = np.zeros(n)
+    unit_q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    return Truth(time_s=np.arange(n) * dt_s, lat_rad=zeros + lat_rad, lon_rad=zeros,
+                 alt_m=zeros, v_n=np.zeros((n, 3)), q_nb=unit_q, r_i=np.zeros((n, 3)),
+                 v_i=np.zeros((n, 3)), q_ib=unit_q if q_ib is None else q_ib, epa_rad=zeros,
+                 w_ib_b=w_ib_b, f_b=f_b, pressure_altitude_m=zeros, tas_mps=zeros,
+                 kias=zeros, dt_s=dt_s, epoch_utc="2026-06-01T12:00:00Z")
 
 
 def imu(duration_s: float, rng: np.random.Generator, *, rate_hz: float = 100.0) -> ImuSamples:
