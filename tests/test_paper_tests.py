@@ -10,6 +10,7 @@ import pytest
 
 from analysis import laws, load_log
 from analysis.comparison import compare
+from imu_emulator import scenario as scenario_io
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORTEN = ["--set", "hold.cycles=1", "--set", "approach.minutes_to_fix=0.5",
@@ -35,10 +36,22 @@ def run(tmp_path_factory):
     return module, out, code, rows
 
 
-def test_every_scenario_of_the_set_exists_and_loads():
+def test_every_scenario_of_the_set_loads_and_is_what_its_name_says():
+    """Each file passes the scenario schema under its own name; the IMU class and the cycle
+    count its name states are the ones it flies (the paper's Table 1 grid: three classes, 5
+    and 8 cycles); the jet holds at 230 KIAS and the wind case blows 30 kt."""
     module = _script()
+    classes = {"high": "paper-high", "mid": "paper-mid", "low": "paper-low"}
     for name in module.PAPER_SET:
-        assert (ROOT / "scenarios" / f"{name}.toml").exists(), name
+        s = scenario_io.load(ROOT / "scenarios" / f"{name}.toml")
+        assert s.name == name
+        parts = name.split("_")
+        if parts[-1] in ("5cycles", "8cycles"):
+            assert s.hold.cycles == int(parts[-1][0]), name
+            assert s.imu.preset == classes[parts[1]], name
+    assert scenario_io.load(ROOT / "scenarios" / "default.toml").imu.preset == "paper-mid"
+    assert scenario_io.load(ROOT / "scenarios" / "paper_jet_230kias.toml").hold.speed_kias == 230
+    assert scenario_io.load(ROOT / "scenarios" / "paper_wind_30kt.toml").wind.speed_kt == 30
 
 
 def test_table_rows_are_the_logs_comparison(run):

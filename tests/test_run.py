@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.scenarios import SHORT_RUN
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.cli import main
@@ -18,7 +19,6 @@ from imu_emulator.run import execute, summary
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
-SHORT = ["hold.cycles=1", "approach.minutes_to_fix=0.5", 'name="short"']
 
 NAV_KEYS = {"horizontal_error_m_at_outage_end", "horizontal_error_m_max_in_outage",
             "north_error_m_at_outage_end", "east_error_m_at_outage_end", "hal_m",
@@ -27,13 +27,8 @@ TIMING_KEYS = {"wall_s", "jsbsim_s", "imu_s", "nav_s", "record_s"}
 
 
 @pytest.fixture(scope="module")
-def short_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    argv = ["run", str(DEFAULT), "--out", str(out), "--quiet"]
-    for item in SHORT:
-        argv += ["--set", item]
-    assert main(argv) == 0
-    return out
+def short_run(short_log):
+    return short_log
 
 
 def test_run_writes_log_and_summary_with_contract_blocks(short_run):
@@ -76,7 +71,7 @@ def test_summary_numbers_are_the_logs_nav_error(short_run):
 
 
 def test_same_scenario_and_seed_give_byte_identical_logs(tmp_path):
-    s = scenario_io.load(DEFAULT, SHORT)
+    s = scenario_io.load(DEFAULT, SHORT_RUN)
     a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
     execute(s, a)
     execute(s, b)
@@ -164,7 +159,7 @@ def test_replay_save_and_run_rerun_write_the_same_recording_content(short_run, t
     assert main(["replay", str(log_path), "--save", str(saved)]) == 0
     argv = ["run", str(DEFAULT), "--out", str(tmp_path / "run"), "--quiet",
             "--rerun", str(tmp_path / "run.rrd")]
-    for item in SHORT:
+    for item in SHORT_RUN:
         argv += ["--set", item]
     assert main(argv) == 0
     want = load(log_path).nav_error.horizontal_m
@@ -259,7 +254,7 @@ def test_imu_ros_is_flu_level_flight_reads_plus_g_and_a_right_turn_a_negative_z_
 
 
 def _export(short_run: Path) -> Path:
-    out = short_run / "short.ros2.mcap"
+    out = short_run.parent / "short.ros2.mcap"  # beside the session's run folder, not in it
     if not out.exists():
         done = subprocess.run([str(Path(sys.executable).parent / "imu-emulator"), "export",
                                "ros2", str(short_run / "short.mcap"), str(out)],
