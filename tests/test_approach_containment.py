@@ -112,9 +112,9 @@ def test_approach_scenarios_load(name):
 
 @pytest.mark.slow
 def test_readme_answer_mid_class_fails_first_on_final_at_the_faf(tmp_path):
-    """The README's answer: after five cycles the mid-range class is contained on the initial
-    and intermediate segments and first exceeds containment entering the final, at the FAF
-    (10 NM from the IAF)."""
+    """The answer docs/results.md states: after five cycles the mid-range class is contained on
+    the initial and intermediate segments and first exceeds containment entering the final, at
+    the FAF (10 NM from the IAF)."""
     from imu_emulator import scenario
     from imu_emulator.run import execute, summary
 

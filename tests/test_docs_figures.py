@@ -24,16 +24,17 @@ def test_figure_is_newer_than_what_it_shows(figure):
     assert not changed, f"{figure} is older than {', '.join(changed)}: run `make figures`"
 
 
-def test_the_readme_shows_the_regenerated_figures():
+def test_the_readme_and_the_results_show_the_regenerated_figures():
     readme = (ROOT / "README.md").read_text()
-    assert "make figures" in readme
-    for figure in ("docs/replay.png", "docs/fig3.png"):
-        assert f"({figure})" in readme, figure
+    assert "make figures" in readme and "(docs/fig3.png)" in readme
+    results = (ROOT / "docs" / "results.md").read_text()
+    for figure in ("replay.png", "stanford.png", "integrity_27states.png"):
+        assert f"({figure})" in results, figure
 
 
-def test_the_readme_integrity_table_is_the_regenerated_one():
-    """The 15- against 27-state table in the README is the one ``make figures`` computed from
-    the two runs' summaries (docs/integrity_thesis.md)."""
+def test_the_results_integrity_table_is_the_regenerated_one():
+    """The 15- against 27-state table of docs/results.md is the one ``make figures`` computed
+    from the two runs' summaries (docs/integrity_thesis.md)."""
     table = (ROOT / "docs" / "integrity_thesis.md").read_text()
     assert table.count("\n") == 2 + len(figures.THESIS)
-    assert table in (ROOT / "README.md").read_text()
+    assert table in (ROOT / "docs" / "results.md").read_text()
