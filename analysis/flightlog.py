@@ -26,15 +26,15 @@ from pathlib import Path
 import numpy as np
 
 from imu_emulator import scenario as scenario_io
+from imu_emulator.aircraft_settings import bank_margin_rad, load_settings
 from imu_emulator.errors import AnalysisError
-from imu_emulator.flight import FlightEvent, HoldGeometry, event_time, hold_segments
-from imu_emulator.flight.fdm import load_settings
+from imu_emulator.flight.hold import HoldGeometry
 from imu_emulator.flight.plan import plan_flight, wind_vector_ne
-from imu_emulator.flight.summary import Segment
+from imu_emulator.flight.summary import Segment, hold_segments
+from imu_emulator.flight.truth import FlightEvent, event_time
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.record import ErrorTrack, IntegrityTrack, Log, StateTrack, load
-from imu_emulator.scenario import Scenario
-from imu_emulator.units import DEG_TO_RAD
+from imu_emulator.scenario_schema import Scenario
 
 GNSS_EVENTS = ("gps_withheld", "gps_restored")
 
@@ -143,7 +143,7 @@ def from_log(log: Log, path: Path | None = None) -> FlightLog:
                          if e.message == "exit_straight_end"), None)
     wind = wind_vector_ne(s.wind.from_deg, s.wind.speed_kt)
     tas = flown_tas_mps(log.truth_state, wind, entry, exit_)
-    margin_rad = load_settings(s.aircraft.model).guidance["bank_margin_deg"] * DEG_TO_RAD
+    margin_rad = bank_margin_rad(load_settings(s.aircraft.model))
     misalignment = s.imu.gyro.misalignment
     return FlightLog(
         path=path, scenario=s, hold=plan_flight(s, tas, margin_rad).hold,

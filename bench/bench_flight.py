@@ -14,9 +14,8 @@ import argparse
 import time
 from pathlib import Path
 
-from imu_emulator import scenario
-from imu_emulator.flight import fly
-from imu_emulator.flight.session import prepare
+from imu_emulator import scenario, scenario_schema
+from imu_emulator.flight.session import fly, prepare
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
 
@@ -28,7 +27,7 @@ def timed(fn) -> tuple[float, float, object]:
     return time.perf_counter() - w0, time.process_time() - c0, result
 
 
-def bare(sc: scenario.Scenario, steps: int) -> tuple[float, float]:
+def bare(sc: scenario_schema.Scenario, steps: int) -> tuple[float, float]:
     """Wall and CPU seconds of ``steps`` bare fdm.run() calls on the trimmed model."""
     fdm, _, _ = prepare(sc)
     run = fdm.run

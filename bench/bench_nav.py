@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from imu_emulator import scenario
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.gnss import make_fixes
 from imu_emulator.imu import ImuSamples, ideal_increments
 from imu_emulator.nav import (

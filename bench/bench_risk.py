@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import monte_carlo
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.spec import REFERENCE_SIGMA, minimum_runs, misalignment_population

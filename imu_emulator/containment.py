@@ -11,17 +11,13 @@ the end of the record inclusive); the along-path position at a navigation time i
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from imu_emulator.flight.approach import NM_TO_M, SEGMENTS, event_distance_m
 from imu_emulator.flight.approach_summary import along_cross, approach_segments
-
-if TYPE_CHECKING:
-    from imu_emulator.flight.session import Flight
-    from imu_emulator.flight.truth import FlightEvent
-    from imu_emulator.scenario import ApproachContainmentConfig
+from imu_emulator.flight.flown import Flight
+from imu_emulator.flight.truth import FlightEvent
+from imu_emulator.scenario_schema import ApproachContainmentConfig
 
 
 def segment_containment(flight: Flight, time_s: np.ndarray, horizontal_m: np.ndarray,

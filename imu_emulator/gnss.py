@@ -18,8 +18,8 @@ from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.rotations import quat_to_dcm_stack
-from imu_emulator.scenario import OUTAGE_EVENTS as NAMED_EVENTS
-from imu_emulator.scenario import GpsConfig, GpsFaultConfig, OutageWindow
+from imu_emulator.scenario_schema import OUTAGE_EVENTS as NAMED_EVENTS
+from imu_emulator.scenario_schema import GpsConfig, GpsFaultConfig, OutageWindow
 from imu_emulator.units import DEG_TO_RAD
 
 
@@ -123,36 +123,6 @@ def withheld(time_s: np.ndarray, outages: np.ndarray) -> np.ndarray:
     return inside.any(axis=1)
 
 
-def truth_at(truth: Truth, time_s: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Truth interpolated at ``time_s`` (linear between rows; quaternions sign-aligned row to
-    row, blended, then normalised: exact at the rows, O(w dt)^2 between them).
-
-    Only the two rows around each time are read: ``np.interp`` on them gives the values it
-    gives on all rows (the same bracketing rows, the same formula), at O(k) instead of O(n).
-
-    Returns lat_rad (k,), lon_rad (k,), alt_m (k,), v_n (k, 3), q_nb (k, 4), w_ib_b (k, 3).
-    """
-    t = truth.time_s
-    last = t.shape[0] - 1
-    below = np.clip(np.searchsorted(t, time_s, "right") - 1, 0, max(last - 1, 0))
-    rows = np.union1d(below, np.minimum(below + 1, last))
-    t_rows = t[rows]
-
-    def lerp(column: np.ndarray) -> np.ndarray:
-        return np.stack([np.interp(time_s, t_rows, c) for c in column.T], axis=-1)
-
-    # align each row with the one before it where they are neighbours in the truth; the
-    # Truth contract keeps q_nb sign-continuous, so these factors are 1 for a flown truth
-    q_rows = truth.q_nb[rows]
-    flips = np.where(np.diff(rows) == 1, np.sign(np.sum(q_rows[1:] * q_rows[:-1], axis=1)), 1.0)
-    q = lerp(q_rows * np.concatenate([[1.0], np.cumprod(flips)])[:, None])
-    q /= np.linalg.norm(q, axis=1)[:, None]
-    return (np.interp(time_s, t_rows, truth.lat_rad[rows]),
-            np.interp(time_s, t_rows, truth.lon_rad[rows]),
-            np.interp(time_s, t_rows, truth.alt_m[rows]), lerp(truth.v_n[rows]), q,
-            lerp(truth.w_ib_b[rows]))
-
-
 def antenna_position_velocity(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,
                               v_n: np.ndarray, q_nb: np.ndarray, w_ib_b: np.ndarray,
                               lever_arm_b: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -236,7 +206,7 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
     outages = resolve_outages(events, config.outage)
     t = fix_times(truth, config.rate_hz)
     lever_arm_b = np.asarray(config.lever_arm_m, dtype=float)
-    lat, lon, alt, v_n, q_nb, w_ib_b = truth_at(truth, t)
+    lat, lon, alt, v_n, q_nb, w_ib_b = truth.at(t)
     lat, lon, alt, v_n = antenna_position_velocity(lat, lon, alt, v_n, q_nb, w_ib_b,
                                                    lever_arm_b)
     sigma_r_n = np.array([config.position_sigma_m, config.position_sigma_m,

@@ -4,8 +4,11 @@ Hamilton quaternions, scalar first: ``q_ab`` rotates a vector from frame ``b`` t
 (``x_a = q_ab * x_b * conj(q_ab)``), and ``C_ab = quat_to_dcm(q_ab)``. Euler angles are the
 aerospace z-y-x sequence (yaw, pitch, roll) of body relative to NED.
 
-The single-sample functions are numba-compiled so that kernels call them; the ``*_stack``
-functions apply them over an ``(n, ...)`` time axis, from Python or from kernels.
+Every function is numba-compiled so that kernels call it. Three forms: the scalar primitives
+(:func:`qmul`, :func:`quat_dcm_into`, :func:`rotvec_quat`) take components and return tuples
+or fill a buffer, allocating nothing, for the per-sample loops; the array functions
+(``quat_multiply``, ``quat_to_dcm``, ``rotvec_to_quat``, ...) wrap them for one sample; the
+``*_stack`` functions apply those over an ``(n, ...)`` time axis.
 
 Reference: Groves (2013) sec. 2.2; Savage, *Strapdown Analytics* (2000) ch. 3.
 """
@@ -15,16 +18,49 @@ from numba import njit
 
 
 @njit(cache=True)
+def qmul(a0, a1, a2, a3, b0, b1, b2, b3):
+    """Hamilton product a * b of scalar-first quaternions given by components, as a tuple
+    (allocates nothing: the kernels' form). Groves eq. (2.29)."""
+    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
+
+
+@njit(cache=True)
+def quat_dcm_into(q0, q1, q2, q3, C):
+    """Write C_ab of q_ab, given by components, into the (3, 3) buffer C. Groves eq. (2.34)."""
+    C[0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    C[0, 1] = 2.0 * (q1 * q2 - q0 * q3)
+    C[0, 2] = 2.0 * (q1 * q3 + q0 * q2)
+    C[1, 0] = 2.0 * (q1 * q2 + q0 * q3)
+    C[1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    C[1, 2] = 2.0 * (q2 * q3 - q0 * q1)
+    C[2, 0] = 2.0 * (q1 * q3 - q0 * q2)
+    C[2, 1] = 2.0 * (q2 * q3 + q0 * q1)
+    C[2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+
+
+@njit(cache=True)
+def rotvec_quat(p0, p1, p2):
+    """Quaternion of the rotation vector (p0, p1, p2), exact (Groves eq. 2.40), as a tuple;
+    below 0.01 rad by its Taylor series to a^6, whose truncation (a^8 / 1e7) is below
+    rounding."""
+    a2 = p0 * p0 + p1 * p1 + p2 * p2
+    if a2 < 1e-4:
+        c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0 - a2 * a2 * a2 / 46080.0
+        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0 - a2 * a2 * a2 / 645120.0
+    else:
+        a = np.sqrt(a2)
+        c = np.cos(0.5 * a)
+        k = np.sin(0.5 * a) / a
+    return c, k * p0, k * p1, k * p2
+
+
+@njit(cache=True)
 def quat_multiply(p, q):
-    """Hamilton product p * q of two (4,) quaternions."""
-    return np.array(
-        [
-            p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
-            p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
-            p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
-            p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
-        ]
-    )
+    """Hamilton product p * q of two (4,) quaternions (:func:`qmul`)."""
+    return np.array(qmul(p[0], p[1], p[2], p[3], q[0], q[1], q[2], q[3]))
 
 
 @njit(cache=True)
@@ -39,15 +75,10 @@ def quat_normalize(q):
 
 @njit(cache=True)
 def quat_to_dcm(q):
-    """C_ab from q_ab. Groves eq. (2.34)."""
-    a, b, c, d = q[0], q[1], q[2], q[3]
-    return np.array(
-        [
-            [a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)],
-            [2 * (b * c + a * d), a * a - b * b + c * c - d * d, 2 * (c * d - a * b)],
-            [2 * (b * d - a * c), 2 * (c * d + a * b), a * a - b * b - c * c + d * d],
-        ]
-    )
+    """C_ab from q_ab (:func:`quat_dcm_into`)."""
+    C = np.empty((3, 3))
+    quat_dcm_into(q[0], q[1], q[2], q[3], C)
+    return C
 
 
 @njit(cache=True)
@@ -79,16 +110,8 @@ def dcm_to_quat(C):
 
 @njit(cache=True)
 def rotvec_to_quat(phi):
-    """Quaternion of the rotation vector phi (rad), exact. Groves eq. (2.40)."""
-    angle = np.sqrt(phi[0] ** 2 + phi[1] ** 2 + phi[2] ** 2)
-    if angle < 1e-8:
-        # series to O(angle^4): sin(a/2)/a = 1/2 - a^2/48
-        k = 0.5 - angle * angle / 48.0
-        c = 1.0 - angle * angle / 8.0
-    else:
-        k = np.sin(0.5 * angle) / angle
-        c = np.cos(0.5 * angle)
-    return np.array([c, k * phi[0], k * phi[1], k * phi[2]])
+    """Quaternion of the (3,) rotation vector phi (rad), exact (:func:`rotvec_quat`)."""
+    return np.array(rotvec_quat(phi[0], phi[1], phi[2]))
 
 
 @njit(cache=True)

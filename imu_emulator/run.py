@@ -23,9 +23,11 @@ from imu_emulator import scenario as scenario_io
 from imu_emulator import stopping
 from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.errors import LogWriteError
-from imu_emulator.flight import Flight, Truth, flight_summary, fly
 from imu_emulator.flight.approach import approach_path_ne
-from imu_emulator.flight.truth import FlightEvent
+from imu_emulator.flight.flown import Flight
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary
+from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.gnss import GnssFixes, first_outage_rows, known_outage_bounds, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
@@ -42,7 +44,7 @@ from imu_emulator.nav.solution import NavSolution
 from imu_emulator.progress import Stage, shown
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
 from imu_emulator.run_files import RunFiles
-from imu_emulator.scenario import Scenario
+from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
 
 EXIT_FAULT = 1

@@ -12,9 +12,9 @@ from analysis.comparison import coast_legs, compare, law_curves, run_model
 from analysis.flightlog import FlightLog
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import AnalysisError
-from imu_emulator.flight import FlightEvent
 from imu_emulator.flight.plan import plan_flight
 from imu_emulator.flight.summary import Segment
+from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.imu import ImuSamples
 from imu_emulator.record import ErrorTrack, StateTrack
 from imu_emulator.record.tracks import empty

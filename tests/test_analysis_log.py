@@ -15,7 +15,8 @@ from analysis.flightlog import flown_tas_mps, outage_windows
 from analysis.report import draw_fig2, draw_fig3, write_report
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import AnalysisError
-from imu_emulator.flight import FlightEvent, flight_summary, hold_segments
+from imu_emulator.flight.summary import flight_summary, hold_segments
+from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.record import nav_error
 from imu_emulator.record.tracks import StateTrack
 from imu_emulator.run import execute

@@ -128,7 +128,7 @@ def test_readme_answer_mid_class_fails_first_on_final_at_the_faf(tmp_path):
 def test_containment_limit_steps_with_the_segments(approach_run, tmp_path):
     from imu_emulator.containment import containment_steps
     from imu_emulator.playback import save_rrd
-    from imu_emulator.scenario import ApproachContainmentConfig
+    from imu_emulator.scenario_schema import ApproachContainmentConfig
 
     _, log, _ = approach_run
     t = event_times(log)

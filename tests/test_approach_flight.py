@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import flight_summary, fly
 from imu_emulator.flight.approach import NM_TO_M
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary
 from imu_emulator.units import M_TO_FT
 
 FPA_TOL_DEG = 0.3

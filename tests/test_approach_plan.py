@@ -9,12 +9,7 @@ import pytest
 
 from imu_emulator import scenario
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight.approach import (
-    NM_TO_M,
-    VerticalPath,
-    approach_path_ne,
-    event_distance_m,
-)
+from imu_emulator.flight.approach import NM_TO_M, VerticalPath, approach_path_ne, event_distance_m
 from imu_emulator.flight.plan import plan_flight
 
 TAS_MPS = 51.4  # 100 kt: the geometry does not depend on it beyond the turn radius

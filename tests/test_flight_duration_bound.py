@@ -3,17 +3,16 @@ before flying): ISA true airspeed against JSBSim's own, and the bound against re
 
 import pytest
 
-from imu_emulator import scenario
-from imu_emulator.flight import fly
-from imu_emulator.flight.fdm import load_settings
+from imu_emulator import scenario, scenario_schema
+from imu_emulator.aircraft_settings import bank_margin_rad, load_settings
 from imu_emulator.flight.plan import DURATION_MARGIN, duration_bound_s, isa_tas_mps
-from imu_emulator.flight.session import bank_margin_rad, prepare
+from imu_emulator.flight.session import fly, prepare
 from imu_emulator.units import FT_TO_M, KT_TO_MPS
 
 SHORT = {"hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5}}
 
 
-def bound_of(s: scenario.Scenario) -> float:
+def bound_of(s: scenario_schema.Scenario) -> float:
     return duration_bound_s(s, bank_margin_rad(load_settings(s.aircraft.model)))
 
 

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from imu_emulator import scenario
+from imu_emulator import scenario, scenario_schema
 from imu_emulator.errors import FlightError, ScenarioError
-from imu_emulator.flight import event_time, fly
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.truth import event_time
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 STOP_AT_S = 20.0
@@ -52,7 +53,7 @@ def test_jsbsim_rate_must_be_a_multiple_of_the_imu_rate():
     with pytest.raises(ScenarioError, match=rule):
         scenario.from_dict({"flight": {"rate_hz": 150.0}, "imu": {"rate_hz": 100.0}})
     built_by_hand = dataclasses.replace(
-        scenario.from_dict({}), flight=scenario.FlightConfig(rate_hz=150.0))
+        scenario.from_dict({}), flight=scenario_schema.FlightConfig(rate_hz=150.0))
     with pytest.raises(ScenarioError, match=rule):
         fly(built_by_hand)
 

@@ -23,9 +23,9 @@ import pytest
 from numba import njit
 
 from imu_emulator import scenario
-from imu_emulator.flight import Truth, fly
 from imu_emulator.flight.fdm import TruthRecorder, assemble_truth, join_truth
-from imu_emulator.flight.session import _TruthParts, prepare
+from imu_emulator.flight.session import _TruthParts, fly, prepare
+from imu_emulator.flight.truth import Truth
 from imu_emulator.rotations import (
     quat_conjugate,
     quat_multiply,

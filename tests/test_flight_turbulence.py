@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import flight_summary, fly
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary
 
 ALTITUDE_TOL_FT, CROSS_TRACK_RMS_M = 100.0, 50.0
 

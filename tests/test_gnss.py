@@ -11,9 +11,10 @@ from test_nav_trajectories import fly, racetrack
 from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent
-from imu_emulator.gnss import make_fixes, resolve_outages, truth_at
+from imu_emulator.gnss import make_fixes, resolve_outages
 from imu_emulator.rotations import quat_to_dcm_stack
-from imu_emulator.scenario import GpsConfig, OutageWindow, from_dict
+from imu_emulator.scenario import from_dict
+from imu_emulator.scenario_schema import GpsConfig, OutageWindow
 
 EVENTS = (FlightEvent(100.0, "fix_crossing"), FlightEvent(130.0, "hold_entry"),
           FlightEvent(130.0, "segment:1:turn"), FlightEvent(190.0, "segment:2:straight"),
@@ -68,7 +69,7 @@ def test_no_fix_reaches_the_filter_inside_an_outage(flight):
 def test_noise_free_fixes_at_the_imu_are_the_truth(flight):
     gps = GpsConfig(position_sigma_m=0.0, vertical_sigma_m=0.0, velocity_sigma_mps=0.0)
     fixes = make_fixes(flight.truth, flight.events, gps, np.random.default_rng(0))
-    lat, lon, alt, v_n, _, _ = truth_at(flight.truth, fixes.time_s)
+    lat, lon, alt, v_n, _, _ = flight.truth.at(fixes.time_s)
     assert_allclose(fixes.lat_rad, lat, rtol=0, atol=1e-15)
     assert_allclose(fixes.lon_rad, lon, rtol=0, atol=1e-15)
     assert_allclose(fixes.alt_m, alt, atol=1e-9)
@@ -83,7 +84,7 @@ def test_lever_arm_position_and_velocity_match_a_finite_difference(flight):
     gps = GpsConfig(position_sigma_m=0.0, vertical_sigma_m=0.0, velocity_sigma_mps=0.0,
                     lever_arm_m=lever)
     fixes = make_fixes(flight.truth, flight.events, gps, np.random.default_rng(0))
-    lat, lon, alt, _, q_nb, _ = truth_at(flight.truth, fixes.time_s)
+    lat, lon, alt, _, q_nb, _ = flight.truth.at(fixes.time_s)
     r_imu = earth.stack3(earth.geodetic_to_ecef(lat, lon, alt))
     C_en = earth.C_en(lat, lon)
     r_ant = r_imu + np.einsum("kij,kjl,l->ki", C_en, quat_to_dcm_stack(q_nb), lever)
@@ -97,7 +98,7 @@ def test_lever_arm_position_and_velocity_match_a_finite_difference(flight):
              & (np.abs(fixes.time_s[:, None] - kinks.ravel()).min(axis=1) > 2 * h))
 
     def antenna_ecef(t):
-        la, lo, al, _, q, _ = truth_at(flight.truth, t)
+        la, lo, al, _, q, _ = flight.truth.at(t)
         return earth.stack3(earth.geodetic_to_ecef(la, lo, al)) + np.einsum(
             "kij,kjl,l->ki", earth.C_en(la, lo), quat_to_dcm_stack(q), lever)
 
@@ -116,7 +117,7 @@ def test_noise_has_the_configured_sigma_and_is_independent_of_the_outage_plan():
     gps = GpsConfig(rate_hz=10.0, position_sigma_m=2.0, vertical_sigma_m=3.0,
                     velocity_sigma_mps=0.05)
     fixes = make_fixes(long_flight.truth, long_flight.events, gps, np.random.default_rng(4))
-    lat, lon, alt, v_n, _, _ = truth_at(long_flight.truth, fixes.time_s)
+    lat, lon, alt, v_n, _, _ = long_flight.truth.at(fixes.time_s)
     r_n, r_e = earth.radii_of_curvature(lat)
     d = np.column_stack([(fixes.lat_rad - lat) * (r_n + alt),
                          (fixes.lon_rad - lon) * (r_e + alt) * np.cos(lat), alt - fixes.alt_m])
@@ -143,7 +144,7 @@ def test_same_seed_same_fixes(flight):
 
 
 def test_truth_at_matches_interpolation_over_all_rows(flight):
-    """truth_at reads only the rows around each time; np.interp over every row (sign-aligned
+    """Truth.at reads only the rows around each time; np.interp over every row (sign-aligned
     quaternions, normalised) gives the same values, between rows, on them and outside."""
     truth = flight.truth
     rng = np.random.default_rng(3)
@@ -159,13 +160,13 @@ def test_truth_at_matches_interpolation_over_all_rows(flight):
                                                            truth.alt_m)),
                  all_rows(truth.v_n), q, all_rows(truth.w_ib_b))
     assert (np.einsum("ij,ij->i", truth.q_nb[1:], truth.q_nb[:-1]) > 0.0).all()
-    for mine, ref in zip(truth_at(truth, t), reference, strict=True):
+    for mine, ref in zip(truth.at(t), reference, strict=True):
         assert_array_equal(mine, ref)
 
 
 def test_gps_fault_offsets_are_a_step_and_a_ramp_toward_the_bearing():
     from imu_emulator.gnss import fault_offset_n
-    from imu_emulator.scenario import GpsFaultConfig
+    from imu_emulator.scenario_schema import GpsFaultConfig
 
     t = np.arange(0.0, 10.0, 1.0)
     step = fault_offset_n(t, GpsFaultConfig(kind="step", start_s=3.0, duration_s=4.0,

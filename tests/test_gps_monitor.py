@@ -15,8 +15,8 @@ from imu_emulator import scenario as scenario_io
 from imu_emulator.gnss import make_fixes
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.navigator import initial_state, navigate
-from imu_emulator.nav.state import navigation_errors
 from imu_emulator.record import load
+from imu_emulator.record.nav_error import navigation_errors
 from imu_emulator.run import assumed_sigmas, execute, summary
 from imu_emulator.seeds import stage_rng
 

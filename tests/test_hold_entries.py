@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import event_time, flight_summary, fly
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary
+from imu_emulator.flight.truth import event_time
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 CROSS_TRACK_RMS_M = 50.0

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import flight_summary, fly, hold_segments
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary, hold_segments
 from imu_emulator.units import DEG_TO_RAD
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import flight_summary, fly
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary
 from imu_emulator.rotations import quat_to_euler_stack
 from imu_emulator.units import RAD_TO_DEG
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import flight_summary, fly, hold_segments
+from imu_emulator.flight.session import fly
+from imu_emulator.flight.summary import flight_summary, hold_segments
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "hold_wind_30kt.toml"
 LEG_TIME_TOL_S = 10.0

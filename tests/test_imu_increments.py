@@ -8,7 +8,7 @@ from imu_emulator import earth, rotations
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import Truth
 from imu_emulator.imu import ImuModel, ideal_increments, measure
-from imu_emulator.scenario import ImuConfig
+from imu_emulator.scenario_schema import ImuConfig
 from imu_emulator.units import ARCSEC_TO_RAD, DEG_TO_RAD, RAD_TO_ARCSEC
 
 STATIONARY_RTOL = 1e-9  # the acceptance bound for a perfect IMU parked on the ground

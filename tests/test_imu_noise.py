@@ -15,7 +15,7 @@ from imu_emulator.imu import (
     measure,
     run_seed,
 )
-from imu_emulator.scenario import AccelConfig, GyroConfig, ImuConfig
+from imu_emulator.scenario_schema import AccelConfig, GyroConfig, ImuConfig
 from imu_emulator.seeds import stage_seed
 
 ARW_ADEV_RTOL = 0.05  # the acceptance bound: Allan deviation at 1 s within 5 % of N / 60

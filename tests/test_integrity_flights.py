@@ -16,10 +16,11 @@ from scipy.stats import chi2
 from analysis.comparison import compare
 from analysis.flightlog import load_log
 from imu_emulator import scenario as scenario_io
+from imu_emulator import scenario_schema
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.integrity import integrity_epochs
 from imu_emulator.nav.navigator import initial_state, navigate
-from imu_emulator.nav.state import navigation_errors
+from imu_emulator.record.nav_error import navigation_errors
 from imu_emulator.run import assumed_sigmas, execute, integrity_summary
 from imu_emulator.seeds import stage_rng
 
@@ -39,7 +40,7 @@ CASES = [  # (inbound course, turn, arrival heading relative to it, the entry it
 ]
 
 
-def entry_scenario(course: float, turn: str, relative: float, **nav) -> scenario_io.Scenario:
+def entry_scenario(course: float, turn: str, relative: float, **nav) -> scenario_schema.Scenario:
     return scenario_io.from_dict({
         "name": "entry", "seed": 1, "aircraft": {"model": "c172p"},
         "hold": {"cycles": 2, "inbound_course_deg": course, "turn": turn,

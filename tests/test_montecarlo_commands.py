@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import commands, sweep
 from imu_emulator.montecarlo.engine import RESULT_FIELDS
 

@@ -9,7 +9,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import monte_carlo, population_from_config, prepare
 from imu_emulator.montecarlo.engine import RESULT_FIELDS
 

@@ -10,7 +10,8 @@ import pytest
 from scipy import integrate
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator import scenario_schema
+from imu_emulator.flight.session import fly
 from imu_emulator.gnss import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import monte_carlo, population_from_config, prepare, report
@@ -36,7 +37,7 @@ F_REF = 1e-4
 OUTAGE = [{"start": "hold_entry", "end": "hold_exit"}]
 
 
-def short_scenario(**sections) -> scenario_io.Scenario:
+def short_scenario(**sections) -> scenario_schema.Scenario:
     """One standard-rate racetrack cycle of the c172p, GPS withheld over the hold."""
     raw = {"name": "short", "seed": 3, "hold": {"cycles": 1},
            "approach": {"minutes_to_fix": 0.5}, "gps": {"outage": OUTAGE}}

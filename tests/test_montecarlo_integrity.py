@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.integrity import integrity_monte_carlo
 from imu_emulator.montecarlo.population import population_from_config

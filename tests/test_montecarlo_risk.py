@@ -11,7 +11,7 @@ import pytest
 from scipy import optimize, stats
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.linear import linear_map, outage_errors, unit_values

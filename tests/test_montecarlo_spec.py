@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.gnss import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
 from imu_emulator.montecarlo import statistics

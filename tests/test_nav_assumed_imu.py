@@ -6,7 +6,7 @@ import pytest
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import ScenarioError
-from imu_emulator.imu.presets import PRESETS
+from imu_emulator.imu_presets import PRESETS
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, NOISE_FIELDS
 from imu_emulator.nav.navigator import process_noise
 from imu_emulator.run import assumed_sigmas

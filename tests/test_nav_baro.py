@@ -7,7 +7,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from test_nav_trajectories import fly, racetrack
 
 from imu_emulator.nav.baro import make_baro
-from imu_emulator.scenario import BaroConfig
+from imu_emulator.scenario_schema import BaroConfig
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,9 @@ from numpy.testing import assert_allclose
 from imu_emulator import earth, rotations
 from imu_emulator.nav import _eskf_kernels as ek
 from imu_emulator.nav import _strapdown_kernels as sk
+from imu_emulator.nav import layout
 from imu_emulator.nav.kalman import correct
-from imu_emulator.nav.state import IMU_STATE_COUNTS
+from imu_emulator.nav.layout import IMU_STATE_COUNTS
 
 
 @pytest.fixture
@@ -90,7 +91,7 @@ def _error_map(s0, aux0, dth_raw, dv_raw, dt, dx0):
 def test_transition_matrix_matches_finite_difference_of_mechanization(samples, rng):
     dt = 0.01
     s0 = _nominal()
-    aux0 = np.zeros(ek.AUX_SIZE)
+    aux0 = np.zeros(layout.AUX_SIZE)
     aux0[:18] = rng.normal(size=18) * np.concatenate([[1e-5] * 3, [1e-3] * 3, [1e-4] * 12])
     dth, dv = _raw_increments(samples, dt)
     sums = (np.zeros((3, 3, 3)), np.zeros(3), np.zeros((3, 9)))
@@ -125,7 +126,7 @@ def _antenna(s, aux, w_raw, lever_b):
 
 def test_gps_measurement_jacobian_matches_finite_difference(rng):
     s0 = _nominal()
-    aux0 = np.zeros(ek.AUX_SIZE)
+    aux0 = np.zeros(layout.AUX_SIZE)
     aux0[:18] = rng.normal(size=18) * 1e-4
     w_raw = np.array([0.03, -0.02, 0.06])
     lever_b = np.array([1.5, -0.4, -2.0])
@@ -252,7 +253,7 @@ def test_covariance_propagation_matches_numpy(n, rng):
 
 
 def test_compensation_inverts_scale_and_misalignment(rng):
-    aux = np.zeros(ek.AUX_SIZE)
+    aux = np.zeros(layout.AUX_SIZE)
     aux[6:18] = rng.normal(size=12) * 1e-2
     M = np.eye(3) + np.diag(aux[6:9])
     M[[0, 0, 1, 1, 2, 2], [1, 2, 0, 2, 0, 1]] += aux[12:18]
@@ -267,7 +268,7 @@ def test_injection_is_inverted_by_boxminus(n_imu, rng):
     """Closed-loop feedback moves the estimate by exactly dx: (s (+) dx) (-) s = dx, the
     sensor estimates by dx's sensor part, and dx is zeroed."""
     s = _nominal()
-    aux = rng.normal(size=ek.AUX_SIZE) * 1e-3
+    aux = rng.normal(size=layout.AUX_SIZE) * 1e-3
     dx = np.concatenate([rng.normal(size=3) * 10, rng.normal(size=3) * 0.1,
                          rng.normal(size=3) * 1e-3, rng.normal(size=n_imu - 9) * 1e-4,
                          [rng.normal() * 5]])
@@ -278,5 +279,5 @@ def test_injection_is_inverted_by_boxminus(n_imu, rng):
     assert_allclose(back, dx[:9], rtol=1e-9, atol=ATOL_LATITUDE_RESOLUTION_M)
     assert_allclose(aux1[: n_imu - 9] - aux[: n_imu - 9], dx[9:n_imu], rtol=1e-12, atol=1e-18)
     assert_allclose(aux1[n_imu - 9:18], aux[n_imu - 9:18], atol=0.0)
-    assert aux1[ek.AUX_OFFSET] - aux[ek.AUX_OFFSET] == pytest.approx(dx[n_imu], rel=1e-12)
+    assert aux1[layout.AUX_BARO] - aux[layout.AUX_BARO] == pytest.approx(dx[n_imu], rel=1e-12)
     assert np.all(dx1 == 0.0)

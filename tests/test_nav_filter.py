@@ -20,15 +20,15 @@ from imu_emulator import earth, rotations
 from imu_emulator.errors import ScenarioError
 from imu_emulator.gnss import GnssFixes, make_fixes
 from imu_emulator.imu.samples import ImuSamples
-from imu_emulator.nav import (
-    ImuErrorSigmas,
-    initial_state,
-    make_baro,
-    navigate,
-    navigate_batch,
-    navigation_errors,
+from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate, navigate_batch
+from imu_emulator.record.nav_error import navigation_errors
+from imu_emulator.scenario_schema import (
+    BaroConfig,
+    FilterConfig,
+    GpsConfig,
+    NavConfig,
+    OutageWindow,
 )
-from imu_emulator.scenario import BaroConfig, FilterConfig, GpsConfig, NavConfig, OutageWindow
 from imu_emulator.units import DPH_TO_RPS, DPSH_TO_RPSS, FT_TO_M, MPSSH_TO_MPSSS, UG_TO_MPS2
 
 PERFECT = ImuErrorSigmas.perfect()
@@ -251,8 +251,7 @@ def test_fixes_between_imu_samples_are_taken_at_their_own_time(circuits):
     gps = GpsConfig(position_sigma_m=0.01, vertical_sigma_m=0.01, velocity_sigma_mps=0.001)
     fixes = make_fixes(circuits.truth, circuits.events, gps, np.random.default_rng(0))
     shifted_t = fixes.time_s[:-1] + 0.003
-    from imu_emulator.gnss import truth_at
-    lat, lon, alt, v_n, _, _ = truth_at(circuits.truth, shifted_t)
+    lat, lon, alt, v_n, _, _ = circuits.truth.at(shifted_t)
     shifted = dataclasses.replace(fixes, time_s=shifted_t, lat_rad=lat, lon_rad=lon, alt_m=alt,
                                   v_n=v_n)
     readings = make_baro(circuits.truth, BaroConfig(), np.random.default_rng(0))

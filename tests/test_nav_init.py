@@ -20,7 +20,8 @@ from imu_emulator.nav import (
 )
 from imu_emulator.nav.navigator import _pack
 from imu_emulator.nav.state import boxminus
-from imu_emulator.scenario import BaroConfig, FilterConfig, GpsConfig, NavConfig, from_dict
+from imu_emulator.scenario import from_dict
+from imu_emulator.scenario_schema import BaroConfig, FilterConfig, GpsConfig, NavConfig
 from imu_emulator.units import (
     DPH_TO_RPS,
     DPSH_TO_RPSS,

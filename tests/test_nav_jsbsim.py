@@ -10,17 +10,12 @@ import numpy as np
 import pytest
 
 from imu_emulator import scenario
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.gnss import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
-from imu_emulator.nav import (
-    ImuErrorSigmas,
-    initial_state,
-    make_baro,
-    navigate,
-    navigation_errors,
-)
-from imu_emulator.scenario import FilterConfig, NavConfig
+from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate
+from imu_emulator.record.nav_error import navigation_errors
+from imu_emulator.scenario_schema import FilterConfig, NavConfig
 
 pytestmark = pytest.mark.slow
 

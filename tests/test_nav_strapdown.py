@@ -20,7 +20,8 @@ from test_nav_trajectories import (
 from imu_emulator import earth, rotations
 from imu_emulator.nav import _strapdown_kernels as sk
 from imu_emulator.nav.navigator import mechanize
-from imu_emulator.nav.state import navigation_errors, state_from_truth
+from imu_emulator.nav.state import state_from_truth
+from imu_emulator.record.nav_error import navigation_errors
 
 RNG = np.random.default_rng(20260601)
 
@@ -34,21 +35,6 @@ def _errors(flight, out, every=1):
 def _worst(name, values, times):
     k = int(np.argmax(np.abs(values)))
     return f"{name}: worst {values.flat[k]:.3e} at t = {times[k // values.shape[1]]:.2f} s"
-
-
-def test_quaternion_primitives_match_rotations_module():
-    for _ in range(20):
-        p, q = RNG.normal(size=4), RNG.normal(size=4)
-        assert_allclose(sk.qmul(*p, *q), rotations.quat_multiply(p, q), rtol=1e-15,
-                        atol=1e-15)
-        q /= np.linalg.norm(q)
-        C = np.empty((3, 3))
-        sk.quat_dcm_into(*q, C)
-        assert_allclose(C, rotations.quat_to_dcm(q), atol=1e-15)
-    for angle in (0.0, 1e-9, 3e-5, 1e-4 * 0.99, 1e-4 * 1.01, 0.3, 3.0):
-        axis = RNG.normal(size=3)
-        phi = angle * axis / np.linalg.norm(axis)
-        assert_allclose(sk.rotvec_quat(*phi), rotations.rotvec_to_quat(phi), atol=1e-16)
 
 
 def test_boxplus_boxminus_round_trip():

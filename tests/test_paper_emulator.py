@@ -27,7 +27,8 @@ import pytest
 from analysis import farrell1999, laws, linear_errors
 from analysis.flightlog import load_log
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import event_time, flight_summary
+from imu_emulator.flight.summary import flight_summary
+from imu_emulator.flight.truth import event_time
 from imu_emulator.record import nav_error
 from imu_emulator.run import execute, summary
 

@@ -4,7 +4,7 @@ commands it documents exist."""
 from pathlib import Path
 
 from imu_emulator.cli import build_parser
-from imu_emulator.scenario import keys_markdown
+from imu_emulator.scenario_schema import keys_markdown
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 

@@ -35,7 +35,7 @@ def test_quat_multiply_composes_rotations():
                     _scipy(p).as_matrix() @ _scipy(q).as_matrix(), atol=ATOL)
 
 
-@pytest.mark.parametrize("angle", [0.0, 1e-10, 1e-5, 0.3, 3.0])
+@pytest.mark.parametrize("angle", [0.0, 1e-10, 1e-5, 0.99e-2, 1.01e-2, 0.3, 3.0])
 def test_rotvec_round_trip_and_scipy(angle):
     axis = np.array([0.3, -0.5, 0.81])
     phi = angle * axis / np.linalg.norm(axis)

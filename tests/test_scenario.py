@@ -9,11 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from imu_emulator import scenario
+from imu_emulator import scenario, scenario_schema
 from imu_emulator.errors import ScenarioError
 
 
-def load_text(tmp_path, text: str, overrides: list[str] | None = None) -> scenario.Scenario:
+def load_text(tmp_path, text: str, overrides: list[str] | None = None) -> scenario_schema.Scenario:
     path = tmp_path / "case.toml"
     path.write_text(text)
     return scenario.load(path, overrides)
@@ -161,7 +161,7 @@ def _leaf_keys(table: dict, prefix: str = "") -> set[str]:
     return keys
 
 
-def _round_trip(s: scenario.Scenario) -> scenario.Scenario:
+def _round_trip(s: scenario_schema.Scenario) -> scenario_schema.Scenario:
     return scenario.from_dict(tomllib.loads(scenario.to_toml(s)), "<metadata>")
 
 
@@ -169,7 +169,7 @@ def _round_trip(s: scenario.Scenario) -> scenario.Scenario:
 def test_metadata_toml_holds_every_key_and_reads_back_equal(path):
     s = scenario.load(path)
     parsed = tomllib.loads(scenario.to_toml(s))
-    declared = {row.split("`")[1] for row in scenario.keys_markdown().splitlines()[2:]}
+    declared = {row.split("`")[1] for row in scenario_schema.keys_markdown().splitlines()[2:]}
     # montecarlo.population is a table of terms: its own keys, when set, sit below it
     assert _leaf_keys(parsed) | {"montecarlo.population"} >= declared
     assert _round_trip(s) == s

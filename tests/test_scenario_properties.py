@@ -14,14 +14,14 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
-from imu_emulator import scenario
+from imu_emulator import scenario, scenario_schema
 from imu_emulator.errors import ScenarioError
 from imu_emulator.imu import ImuModel
 from imu_emulator.montecarlo.population import check_quantization, population_from_config
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
 
 REPO = Path(__file__).resolve().parents[1]
-LEAVES = {key: f for key, f in scenario.leaf_fields(scenario.Scenario)}
+LEAVES = {key: f for key, f in scenario_schema.leaf_fields(scenario_schema.Scenario)}
 KEYS = sorted(LEAVES)
 BASE_KEYS = {"hold.cycles": 1, "approach.minutes_to_fix": 0.5}
 BASE = "[hold]\ncycles = 1\n[approach]\nminutes_to_fix = 0.5\n"
@@ -120,7 +120,7 @@ def _conflicting(keys: list[str]) -> bool:
     return any(a != b and b.startswith(a + ".") for a in keys for b in keys)
 
 
-def preflight(path: Path, overrides: list[str]) -> scenario.Scenario:
+def preflight(path: Path, overrides: list[str]) -> scenario_schema.Scenario:
     """Every check a command makes before it flies."""
     s = scenario.load(path, overrides)
     population_from_config(s.montecarlo, s.seed, str(path))
@@ -171,7 +171,7 @@ def test_any_set_text_is_accepted_or_refused_in_one_line(tmp_path, text, key):
 
 
 def test_the_schema_walk_reaches_every_table():
-    tables = {f.name for f in dataclasses.fields(scenario.Scenario)
+    tables = {f.name for f in dataclasses.fields(scenario_schema.Scenario)
               if dataclasses.is_dataclass(f.type)}
     assert {key.split(".")[0] for key in KEYS} >= tables
 

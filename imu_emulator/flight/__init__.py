@@ -1,20 +1,15 @@
 """The flight stage: JSBSim flies the scenario's racetrack hold under the project's autopilot.
 
-``fly(scenario) -> Flight`` (truth at the JSBSim rate, the event timeline, the hold geometry,
-and an error reason if the flight ended early); ``flight_summary(flight)`` is the ``flight``
-block of summary.json.
+``session.fly(scenario) -> Flight`` (truth at the JSBSim rate, the event timeline, the hold
+geometry, and an error reason if the flight ended early); ``summary.flight_summary(flight)``
+is the ``flight`` block of summary.json.
 
-Modules: ``fdm`` (the JSBSim session and truth recorder), ``hold`` (racetrack geometry),
-``path`` (lines, arcs, Dubins joins), ``plan`` (entries and the whole timeline as a ground
-path), ``guidance`` (LNAV), ``approach`` (the RNAV approach after the hold and its vertical
-path), ``session`` (``fly``: the loop), ``summary`` and ``approach_summary``, ``truth`` (the
-shared contract).
+Modules: ``truth`` (``Truth`` and ``FlightEvent``, the shared contract) and ``flown``
+(``Flight``), plain values that import nothing of JSBSim; ``fdm`` (the JSBSim adapter: stock
+aircraft plus autopilot, trim, truth recorder), ``session`` (``fly``: the flying loop),
+``vnav`` (the approach's vertical commands), ``hold`` (racetrack geometry), ``path`` (lines,
+arcs, Dubins joins), ``plan`` (entries and the whole timeline as a ground path), ``guidance``
+(LNAV), ``approach`` (the RNAV approach after the hold and its vertical path), ``summary`` and
+``approach_summary``. This package's ``__init__`` imports none of them: the planner, the
+geometry and the values are used without JSBSim (scenario validation, analysis, playback).
 """
-
-from imu_emulator.flight.hold import HoldGeometry, entry_kind
-from imu_emulator.flight.session import Flight, fly
-from imu_emulator.flight.summary import SUMMARY_KEYS, flight_summary, hold_segments
-from imu_emulator.flight.truth import FlightEvent, Truth, event_time
-
-__all__ = ["fly", "Flight", "HoldGeometry", "entry_kind", "flight_summary", "hold_segments",
-           "SUMMARY_KEYS", "FlightEvent", "Truth", "event_time"]

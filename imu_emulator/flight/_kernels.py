@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from imu_emulator.earth import OMEGA_IE, ecef_to_geodetic, geodetic_to_ecef
-from imu_emulator.rotations import euler_to_quat
+from imu_emulator.rotations import euler_to_quat, qmul
 from imu_emulator.units import FT_TO_M
 
 # Rows converted to geodetic together: the Newton iteration of one row is a chain of
@@ -27,15 +27,6 @@ from imu_emulator.units import FT_TO_M
 # earth.ecef_to_geodetic over a block of rows overlaps them (264k rows: 100 -> 61 ms,
 # bit-identical, measured on this machine).
 GEODETIC_BLOCK_ROWS = 512
-
-
-@njit(cache=True)
-def _hamilton(aw, ax, ay, az, bw, bx, by, bz):
-    """a * b in scalar-vector form: (aw bw - a.b, aw b + bw a + a x b), as a tuple."""
-    return (aw * bw - (ax * bx + ay * by + az * bz),
-            aw * bx + bw * ax + (ay * bz - az * by),
-            aw * by + bw * ay + (az * bx - ax * bz),
-            aw * bz + bw * az + (ax * by - ay * bx))
 
 
 @njit(cache=True)
@@ -107,8 +98,8 @@ def truth_frames(fast, columns, epa):
             en = (cz * cy, -sz * sy, cz * sy, sz * cy)
             ie_en = (ce * en[0] - se * en[3], ce * en[1] - se * en[2], ce * en[2] + se * en[1],
                      ce * en[3] + se * en[0])
-            ib = _hamilton(ie_en[0], ie_en[1], ie_en[2], ie_en[3],
-                           q_nb[k, 0], q_nb[k, 1], q_nb[k, 2], q_nb[k, 3])
+            ib = qmul(ie_en[0], ie_en[1], ie_en[2], ie_en[3],
+                      q_nb[k, 0], q_nb[k, 1], q_nb[k, 2], q_nb[k, 3])
             sign = 1.0
             if k > 0 and (ib[0] * q_ib[k - 1, 0] + ib[1] * q_ib[k - 1, 1]
                           + ib[2] * q_ib[k - 1, 2] + ib[3] * q_ib[k - 1, 3]) < 0.0:

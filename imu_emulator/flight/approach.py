@@ -22,16 +22,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-import jsbsim
 import numpy as np
 
 from imu_emulator.flight.path import Element, Line, Path, turn_to, wrap_pi
+from imu_emulator.scenario_schema import ApproachProcedureConfig
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M
-
-if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
-    from imu_emulator.scenario import ApproachProcedureConfig, Scenario
 
 NM_TO_M = 1852.0
 # (event at the start of the segment, segment name, its containment key) in flying order
@@ -123,36 +119,3 @@ class VerticalPath:
         if i < 0 or i >= len(d) - 1 or d[i + 1] == d[i]:
             return 0.0
         return (h[i + 1] - h[i]) / (d[i + 1] - d[i])
-
-
-class Vnav:
-    """Sets the autopilot's altitude, climb-rate feed-forward and airspeed commands from the
-    along-path distance, at the guidance rate; nothing before the IAF."""
-
-    def __init__(self, fdm: jsbsim.FGFDMExec, profile: VerticalPath) -> None:
-        from imu_emulator.flight.fdm import property_nodes  # (fdm imports the scenario)
-
-        self.profile = profile
-        self._start_m = profile.distances_m[0]
-        self._kcas = profile.speed_kias
-        self._altitude, self._hdot_ff, self._kcas_cmd = property_nodes(
-            fdm, ("ap/altitude-cmd-ft", "ap/hdot-ff-fps", "ap/kcas-cmd-kt"))
-
-    def update(self, along_m: float, v_north_mps: float, v_east_mps: float) -> None:
-        if along_m < self._start_m:
-            return
-        vg = math.hypot(v_north_mps, v_east_mps)
-        self._altitude.set_double_value(float(self.profile.altitude_ft(along_m)))
-        self._hdot_ff.set_double_value(self.profile.gradient(along_m) * vg)  # ft/s
-        self._kcas_cmd.set_double_value(self._kcas)
-
-
-def approach_vnav(fdm: jsbsim.FGFDMExec, scenario: Scenario, path: Path) -> Vnav | None:
-    """The vertical guidance of a scenario's approach; None when it flies none."""
-    ap = scenario.approach_procedure
-    if not ap.enabled:
-        return None
-    from imu_emulator.scenario import load_aircraft_settings
-
-    speed = float(load_aircraft_settings(scenario.aircraft.model)["approach_speed_kias"])
-    return Vnav(fdm, VerticalPath.of(ap, path, scenario.hold.altitude_ft, speed))

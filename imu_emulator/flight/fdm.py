@@ -1,4 +1,4 @@
-"""The JSBSim session: a stock aircraft with the project's autopilot, trimmed, stepped, and read
+"""The JSBSim adapter: a stock aircraft with the project's autopilot, trimmed, stepped, and read
 back as truth through cached property nodes.
 
 The aircraft
@@ -60,14 +60,11 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-# the module, not its names: scenario imports the imu package, which imports flight.truth
-from imu_emulator import scenario as scenario_schema
+from imu_emulator.aircraft_settings import AUTOPILOT_XML, AircraftSettings
 from imu_emulator.errors import FlightError
 from imu_emulator.flight._kernels import truth_frames
 from imu_emulator.flight.truth import Truth
 from imu_emulator.units import FT_TO_M, RAD_TO_DEG
-
-AUTOPILOT_XML_NAME = "holding_autopilot.xml"
 
 # JSBSim enumerations (FGPropagate::eIntegrateType, FGWinds::tType).
 INTEGRATOR_BUSS1 = 6
@@ -100,54 +97,6 @@ ROW_COLUMNS = np.array([COL[name] for name in (
     "forces/fbx-total-lbs", "inertia/mass-slugs")], dtype=np.int64)
 
 
-@dataclass(frozen=True)
-class AircraftSettings:
-    """``aircraft/<model>.toml``: the stock model and how the project flies it.
-
-    Attributes
-    ----------
-    model : settings name (``aircraft.model``).
-    jsbsim_model : stock JSBSim aircraft in the wheel.
-    ceiling_ft, hold_speed_kias : scenario validation limits and default.
-    stall_alpha_deg : angle of attack above which the flight ends with ``error:stall``.
-    retractable_gear : raise the gear before the initial conditions are run.
-    autopilot : gains of ``holding_autopilot.xml``, ``ap/gain/<key>`` with ``_`` -> ``-``.
-    guidance : LNAV gains and the bank margin kept for tracking (``flight/guidance.py``).
-    mixture_by_altitude : ((altitude ft, mixture command), ...) for piston engines, leaned
-        for best power (interpolated), or empty to leave the stock mixture.
-    """
-
-    model: str
-    jsbsim_model: str
-    ceiling_ft: float
-    hold_speed_kias: float
-    stall_alpha_deg: float
-    retractable_gear: bool
-    autopilot: dict
-    guidance: dict
-    mixture_by_altitude: tuple[tuple[float, float], ...] = ()
-
-
-def load_settings(model: str) -> AircraftSettings:
-    """Read ``aircraft/<model>.toml``; FlightError naming the file and the missing key."""
-    path = scenario_schema.AIRCRAFT_DIR / f"{model}.toml"
-    try:
-        raw = scenario_schema.load_aircraft_settings(model)
-    except FileNotFoundError:
-        raise FlightError(f"{path}: no such aircraft settings file") from None
-    try:
-        return AircraftSettings(
-            model=raw["model"], jsbsim_model=raw["jsbsim_model"],
-            ceiling_ft=float(raw["ceiling_ft"]), hold_speed_kias=float(raw["hold_speed_kias"]),
-            stall_alpha_deg=float(raw["stall_alpha_deg"]),
-            retractable_gear=bool(raw["retractable_gear"]), autopilot=dict(raw["autopilot"]),
-            guidance=dict(raw["guidance"]),
-            mixture_by_altitude=tuple((float(a), float(m))
-                                      for a, m in raw.get("mixture_by_altitude", ())))
-    except KeyError as exc:
-        raise FlightError(f"{path}: missing key {exc.args[0]}") from None
-
-
 def stock_aircraft_dir(jsbsim_model: str) -> Path:
     return Path(jsbsim.get_default_root_dir()) / "aircraft" / jsbsim_model
 
@@ -162,7 +111,7 @@ def write_model_with_autopilot(jsbsim_model: str, directory: Path) -> Path:
     root = tree.getroot()
     for output in root.findall("output"):
         root.remove(output)
-    ET.SubElement(root, "system", file=str(scenario_schema.AIRCRAFT_DIR / AUTOPILOT_XML_NAME))
+    ET.SubElement(root, "system", file=str(AUTOPILOT_XML))
     path = directory / f"{jsbsim_model}.xml"
     tree.write(path, xml_declaration=True, encoding="utf-8")
     return path
@@ -419,6 +368,6 @@ def true_airspeed_mps(fdm: jsbsim.FGFDMExec) -> float:
     return fdm["velocities/vtrue-fps"] * FT_TO_M
 
 
-__all__ = ["AircraftSettings", "load_settings", "open_fdm", "InitialState", "trim_and_engage",
+__all__ = ["open_fdm", "InitialState", "trim_and_engage",
            "TruthRecorder", "assemble_truth", "join_truth", "property_nodes", "FAST_PROPERTIES",
            "SLOW_PROPERTIES", "true_airspeed_mps"]

@@ -35,17 +35,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from imu_emulator import earth
-from imu_emulator import scenario as scenario_schema  # (attributes read at call time)
+from imu_emulator.aircraft_settings import load_aircraft_settings
 from imu_emulator.flight.approach import approach_pieces
 from imu_emulator.flight.hold import HoldGeometry, entry_kind
 from imu_emulator.flight.path import Arc, Element, Line, Path, dubins_csc, turn_to, wrap_pi
+from imu_emulator.scenario_schema import Scenario
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M, KT_TO_MPS
-
-if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
-    from imu_emulator.scenario import Scenario
 
 ALIGNED_TOL_DEG = 5.0  # arrival this close to the inbound course enters at the first crossing
 TEARDROP_OFFSET_DEG = 30.0  # AIM 5-3-8: a 30-degree teardrop
@@ -172,7 +169,7 @@ def duration_bound_s(scenario: Scenario, bank_margin_rad: float) -> float | None
     tas = isa_tas_mps(h.speed_kias * KT_TO_MPS, h.altitude_ft * FT_TO_M)
     slowest_tas = tas
     if scenario.approach_procedure.enabled:  # TAS >= CAS in the troposphere: CAS bounds it
-        slowest_tas = min(tas, KT_TO_MPS * scenario_schema.load_aircraft_settings(
+        slowest_tas = min(tas, KT_TO_MPS * load_aircraft_settings(
             scenario.aircraft.model)["approach_speed_kias"])
     slowest = slowest_tas - scenario.wind.speed_kt * KT_TO_MPS
     if slowest < 0.1 * slowest_tas:

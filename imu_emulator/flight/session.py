@@ -15,39 +15,33 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import jsbsim
 import numpy as np
 
-from imu_emulator import earth
-from imu_emulator import scenario as scenario_schema  # (attributes read at call time)
+from imu_emulator import earth, scenario_schema
+from imu_emulator.aircraft_settings import AircraftSettings, bank_margin_rad, load_settings
 from imu_emulator.errors import FlightError
-from imu_emulator.flight.approach import VerticalPath, approach_vnav
 from imu_emulator.flight.fdm import (
-    AircraftSettings,
     InitialState,
     TruthRecorder,
     assemble_truth,
     join_truth,
-    load_settings,
     open_fdm,
     property_nodes,
     trim_and_engage,
     true_airspeed_mps,
 )
+from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.guidance import Lnav, LnavGains
 from imu_emulator.flight.hold import HoldGeometry
-from imu_emulator.flight.path import Path
 from imu_emulator.flight.plan import TURN_RATE_MARGIN, FlightPlan, plan_flight
 from imu_emulator.flight.truth import FlightEvent, Truth
+from imu_emulator.flight.vnav import approach_vnav
+from imu_emulator.scenario_schema import Scenario, check_rates
 from imu_emulator.stopping import check as check_stop
 from imu_emulator.stopping import reason_of
 from imu_emulator.units import DEG_TO_RAD, FT_TO_M
-
-if TYPE_CHECKING:  # scenario imports the imu package, which imports flight.truth
-    from imu_emulator.scenario import Scenario
 
 # In-flight fault limits: far outside anything the autopilot flies when healthy.
 ALTITUDE_FAULT_FT = 1000.0
@@ -61,28 +55,6 @@ so the log's chunks, and so its bytes, do not depend on the machine's speed; JSB
 100-500x real time here, so a part comes every 0.06-0.3 s of wall time."""
 
 
-@dataclass(frozen=True)
-class Flight:
-    """What was flown.
-
-    Attributes
-    ----------
-    truth : every JSBSim step up to the end of the flight (or the fault).
-    events : the timeline (log contract messages), in time order.
-    hold : the racetrack flown.
-    error : None, or the reason of an early end (also an ``error:<reason>`` event).
-    path : the planned ground path (north/east about the fix).
-    vertical : the approach's vertical path, None without an approach.
-    """
-
-    truth: Truth
-    events: tuple[FlightEvent, ...]
-    hold: HoldGeometry
-    error: str | None
-    path: Path | None = None
-    vertical: VerticalPath | None = None
-
-
 def _guidance_gains(settings: AircraftSettings) -> tuple[LnavGains, float]:
     g = settings.guidance
     return (LnavGains(natural_frequency_rps=g["natural_frequency_rps"], damping=g["damping"],
@@ -90,15 +62,8 @@ def _guidance_gains(settings: AircraftSettings) -> tuple[LnavGains, float]:
             bank_margin_rad(settings))
 
 
-def bank_margin_rad(settings: AircraftSettings) -> float:
-    """Bank kept in reserve for tracking when the bank limit sizes the turns."""
-    return settings.guidance["bank_margin_deg"] * DEG_TO_RAD
-
-
 def prepare(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftSettings, FlightPlan]:
     """Validate, open JSBSim, plan the path from the trimmed airspeed, trim at the start."""
-    from imu_emulator.scenario import check_rates  # (circular at import time, see above)
-
     check_rates(scenario, scenario.name)  # for Scenario objects built without the loader
     settings = load_settings(scenario.aircraft.model)
     gains_margin = _guidance_gains(settings)[1]

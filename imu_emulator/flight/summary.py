@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from imu_emulator.flight.approach_summary import approach_summary
-from imu_emulator.flight.session import Flight
+from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.rotations import quat_to_euler_stack
 from imu_emulator.units import M_TO_FT, RAD_TO_DEG

@@ -11,8 +11,20 @@ Adams-Bashforth 3; ``q_nb`` and ``q_ib`` are sign-continuous along the rows.
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+
+
+class TruthAt(NamedTuple):
+    """The truth at given times (k of them): what :meth:`Truth.at` returns."""
+
+    lat_rad: np.ndarray  # (k,)
+    lon_rad: np.ndarray  # (k,)
+    alt_m: np.ndarray  # (k,)
+    v_n: np.ndarray  # (k, 3)
+    q_nb: np.ndarray  # (k, 4), unit
+    w_ib_b: np.ndarray  # (k, 3)
 
 
 @dataclass(frozen=True)
@@ -56,6 +68,36 @@ class Truth:
 
     def __len__(self) -> int:
         return self.time_s.shape[0]
+
+    def at(self, time_s: np.ndarray) -> TruthAt:
+        """The truth interpolated at ``time_s`` (k,): linear between rows (``np.interp``, so
+        held at the first and last row outside them), the longitude unwrapped across the
+        antimeridian, quaternions sign-aligned row to row, blended, then normalised: exact at
+        the rows, O(w dt)^2 between them (~1e-12 rad over a 5 ms step at 3 deg/s).
+
+        Only the two rows around each time are read: ``np.interp`` on them gives the values it
+        gives on all rows (the same bracketing rows, the same formula), at O(k) instead of O(n).
+        """
+        t = self.time_s
+        last = t.shape[0] - 1
+        below = np.clip(np.searchsorted(t, time_s, "right") - 1, 0, max(last - 1, 0))
+        rows = np.union1d(below, np.minimum(below + 1, last))
+        t_rows = t[rows]
+
+        def lerp(column: np.ndarray) -> np.ndarray:
+            return np.stack([np.interp(time_s, t_rows, c) for c in column.T], axis=-1)
+
+        # align each row with the one before it where they are neighbours in the truth; the
+        # Truth contract keeps q_nb sign-continuous, so these factors are 1 for a flown truth
+        q_rows = self.q_nb[rows]
+        flips = np.where(np.diff(rows) == 1, np.sign(np.sum(q_rows[1:] * q_rows[:-1], axis=1)),
+                         1.0)
+        q = lerp(q_rows * np.concatenate([[1.0], np.cumprod(flips)])[:, None])
+        q /= np.linalg.norm(q, axis=1)[:, None]
+        return TruthAt(np.interp(time_s, t_rows, self.lat_rad[rows]),
+                       np.interp(time_s, t_rows, np.unwrap(self.lon_rad[rows])),
+                       np.interp(time_s, t_rows, self.alt_m[rows]), lerp(self.v_n[rows]), q,
+                       lerp(self.w_ib_b[rows]))
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ import numpy as np
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight import Flight, fly
+from imu_emulator.flight.flown import Flight
+from imu_emulator.flight.session import fly
 from imu_emulator.imu import ImuModel
 from imu_emulator.montecarlo import study, sweep
 from imu_emulator.montecarlo.engine import prepare
@@ -44,7 +45,7 @@ from imu_emulator.montecarlo.risk import (
 )
 from imu_emulator.montecarlo.spec import invert_spec, spec_runs, spec_text
 from imu_emulator.progress import Stage, shown
-from imu_emulator.scenario import Scenario
+from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng
 
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from imu_emulator.earth import C_en, geodetic_to_ecef, stack3
 from imu_emulator.errors import FlightError
-from imu_emulator.flight import Flight
+from imu_emulator.flight.flown import Flight
 from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import _kernels
@@ -55,8 +55,8 @@ from imu_emulator.nav.navigator import (
     coast_reset,
     output_indices,
 )
-from imu_emulator.record.nav_error import interpolation_weights
-from imu_emulator.scenario import Scenario
+from imu_emulator.record.nav_error import check_covered
+from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
 
 BYTES_PER_DOUBLE = 8
@@ -159,13 +159,8 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
     t0 = float(ideal.time_s[0] - ideal.dt_s[0])
     out_time_s = ideal.time_s[output_indices(ideal.time_s, s.nav.output_hz, t0)]
     rows, end_row, window = first_outage_rows(out_time_s, gnss)
-    k, a = interpolation_weights(truth.time_s, out_time_s[rows])
-
-    def at_rows(x: np.ndarray) -> np.ndarray:
-        return (1.0 - a) * x[k] + a * x[k + 1]
-
-    lat, lon, alt = at_rows(truth.lat_rad), at_rows(np.unwrap(truth.lon_rad)), at_rows(
-        truth.alt_m)
+    check_covered(truth, out_time_s[rows])
+    lat, lon, alt = truth.at(out_time_s[rows])[:3]
     return Shared(scenario=s, ideal=ideal, gnss=gnss, baro=baro, init=init, sigmas=sigmas,
                   noise_model=_noise_only(ImuModel.from_config(s.imu)),
                   imu_seed=stage_seed(s.seed, "imu"), use_filter=bool(use_filter),

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from imu_emulator.flight import Flight
+from imu_emulator.flight.flown import Flight
 from imu_emulator.montecarlo.engine import Shared, batch_imu, outage_north_east
 from imu_emulator.montecarlo.population import Population, run_models
 from imu_emulator.montecarlo.statistics import clopper_pearson

@@ -37,7 +37,7 @@ import numpy as np
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.imu import ImuModel, run_seed
-from imu_emulator.scenario import ImuConfig, MonteCarloConfig
+from imu_emulator.scenario_schema import ImuConfig, MonteCarloConfig
 from imu_emulator.seeds import stage_seed
 
 # Term (population key path, the [imu] key path) -> the key's shape.

@@ -30,12 +30,13 @@ from pathlib import Path
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight import Flight, fly
+from imu_emulator.flight.flown import Flight
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.population import check_quantization, population_from_config
 from imu_emulator.montecarlo.study import END, MAX, monte_carlo
-from imu_emulator.scenario import Scenario
+from imu_emulator.scenario_schema import Scenario
 
 GRID_KEYS = ("scenario", "runs", "navigator", "set", "axes")
 FLIGHT_SECTIONS = ("seed", "epoch_utc", "aircraft", "hold", "approach", "exit", "wind",

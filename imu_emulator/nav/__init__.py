@@ -19,7 +19,6 @@ Interfaces
   :class:`imu_emulator.imu.ImuModel`): the filter's IMU error assumptions in SI.
 - :func:`make_baro` (truth, baro config, rng) -> :class:`BaroMeasurements`.
 - :func:`mechanize` (imu, init) -> (n, 10) free-inertial states at every sample.
-- :func:`navigation_errors`: estimate minus truth (position N/E/D, velocity, attitude).
 - :func:`correct` (x, P, z, H, R) -> x, P, nu_std: the Joseph-form correction on its own.
 - :mod:`imu_emulator.nav.integrity`: HPL / VPL from the filter's covariance, the MI / HMI /
   unavailable flags of each epoch and the coast availability.
@@ -71,8 +70,8 @@ from imu_emulator.nav.navigator import (
     navigate_batch,
 )
 from imu_emulator.nav.solution import NavSolution
-from imu_emulator.nav.state import NavState, navigation_errors, state_from_truth
+from imu_emulator.nav.state import NavState, state_from_truth
 
 __all__ = ["BaroMeasurements", "ImuErrorSigmas", "NavSolution", "NavState", "correct",
            "initial_covariance", "initial_state", "make_baro", "mechanize", "navigate",
-           "navigate_batch", "navigation_errors", "state_from_truth"]
+           "navigate_batch", "state_from_truth"]

@@ -2,7 +2,7 @@
 propagation over an accumulated interval, GPS and baro measurement models, the Joseph-form
 correction and the closed-loop injection.
 
-Error state (true minus estimated), indices in :mod:`imu_emulator.nav.state`:
+Error state (true minus estimated), indices in :mod:`imu_emulator.nav.layout`:
 ``dr_n`` (m, NED), ``dv_n`` (m/s), ``psi`` (rad, C_nb,true = exp([psi x]) C_nb,est), gyro bias
 ``dbg`` (rad/s), accel bias ``dba`` (m/s^2), optionally the gyro and accel scale factors
 ``dsg``, ``dsa`` (ratio; 21 states) and the six gyro misalignments ``dmg`` (ratio, M01 M02
@@ -39,14 +39,25 @@ from imu_emulator.earth import (
     transport_rate_n,
 )
 from imu_emulator.nav._strapdown_kernels import boxplus, cross
+from imu_emulator.nav.layout import (
+    AUX_BARO,
+    AUX_BG,
+    AUX_MG,
+    AUX_SA,
+    AUX_SG,
+    BA,
+    BG,
+    MG,
+    MISALIGNMENT_COLS,
+    MISALIGNMENT_ROWS,
+    NAV,
+    PSI,
+    SA,
+    SG,
+    R,
+    V,
+)
 
-# Offsets of the error-state blocks (kept equal to imu_emulator.nav.state).
-R, V, PSI, BG, BA, SG, SA, MG = 0, 3, 6, 9, 12, 15, 18, 21
-NAV = 9  # navigation error states (dr, dv, psi); the rest are random walks
-AUX_SIZE = 19  # bg (3), ba (3), sg (3), sa (3), mg (6), baro offset
-AUX_OFFSET = 18
-MISALIGNMENT_ROWS = (0, 0, 1, 1, 2, 2)
-MISALIGNMENT_COLS = (1, 2, 0, 2, 0, 1)
 GRAVITY_STEP_M = 1.0  # finite steps for the gravity gradient
 GRAVITY_STEP_RAD = 1e-6
 
@@ -438,9 +449,9 @@ def inject(s, aux, dx, n_imu, work9, work10):
     boxplus(s, work9, work10)
     for i in range(10):
         s[i] = work10[i]
-    for i in range(n_imu - 9):
-        aux[i] += dx[9 + i]
-    aux[AUX_OFFSET] += dx[n_imu]
+    for i in range(n_imu - NAV):
+        aux[AUX_BG + i] += dx[BG + i]
+    aux[AUX_BARO] += dx[n_imu]
     for i in range(dx.shape[0]):
         dx[i] = 0.0
 
@@ -450,8 +461,9 @@ def compensation(aux, Kg, Ka):
     """Kg = (I + diag(sg) + M)^-1 (adjugate / determinant) and Ka = 1 / (1 + sa), so that
     w = Kg (w_meas - bg) and f = Ka (f_meas - ba) invert the sensor model
     w_meas = (I + S + M) w + b (docs/architecture.md, Conventions)."""
-    a00, a11, a22 = 1.0 + aux[6], 1.0 + aux[7], 1.0 + aux[8]
-    a01, a02, a10, a12, a20, a21 = aux[12], aux[13], aux[14], aux[15], aux[16], aux[17]
+    a00, a11, a22 = 1.0 + aux[AUX_SG], 1.0 + aux[AUX_SG + 1], 1.0 + aux[AUX_SG + 2]
+    a01, a02, a10 = aux[AUX_MG], aux[AUX_MG + 1], aux[AUX_MG + 2]
+    a12, a20, a21 = aux[AUX_MG + 3], aux[AUX_MG + 4], aux[AUX_MG + 5]
     c00 = a11 * a22 - a12 * a21
     c01 = a02 * a21 - a01 * a22
     c02 = a01 * a12 - a02 * a11
@@ -464,4 +476,4 @@ def compensation(aux, Kg, Ka):
     Kg[2, 1] = (a01 * a20 - a00 * a21) / det
     Kg[2, 2] = (a00 * a11 - a01 * a10) / det
     for i in range(3):
-        Ka[i] = 1.0 / (1.0 + aux[9 + i])
+        Ka[i] = 1.0 / (1.0 + aux[AUX_SA + i])

@@ -15,11 +15,7 @@ from numba import njit, prange
 from imu_emulator.earth import radii_of_curvature
 from imu_emulator.nav._eskf_kernels import (
     APPLIED,
-    AUX_OFFSET,
-    BA,
     NOT_POSITIVE_DEFINITE,
-    R,
-    V,
     accumulate_body_terms,
     compensation,
     correct,
@@ -28,7 +24,9 @@ from imu_emulator.nav._eskf_kernels import (
     inject,
     propagate_covariance,
 )
-from imu_emulator.nav._strapdown_kernels import quat_dcm_into, strapdown_step
+from imu_emulator.nav._strapdown_kernels import strapdown_step
+from imu_emulator.nav.layout import AUX_BA, AUX_BARO, AUX_BG, BA, R, V
+from imu_emulator.rotations import quat_dcm_into
 
 EPOCH_TOL_S = 1e-9
 
@@ -58,7 +56,7 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
     ----------
     s0 : (10,) initial nominal state at the first interval's start; aux0 : (19,) initial
         sensor-error and baro-offset estimates (``AUX_SIZE``, layout in
-        :mod:`._eskf_kernels`); P0 : (n, n) initial error covariance.
+        :mod:`.layout`); P0 : (n, n) initial error covariance.
     q_diag : (n,) random-walk PSDs of the error states (zeros on r, v, psi); arw2, vrw2 : (3,)
         gyro and accel white-noise PSDs, rad^2/s and m^2/s^3.
     n_imu : 15, 21 or 27; n = n_imu + 1 (baro offset last). use_filter : False mechanizes only.
@@ -124,8 +122,8 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
     for k in range(dt_imu.shape[0]):
         dt = dt_imu[k]
         for i in range(3):
-            dvc[i] = (dv[k, i] - aux[3 + i] * dt) * Ka[i]
-            w_b[i] = dtheta[k, i] - aux[i] * dt
+            dvc[i] = (dv[k, i] - aux[AUX_BA + i] * dt) * Ka[i]
+            w_b[i] = dtheta[k, i] - aux[AUX_BG + i] * dt
         for i in range(3):
             th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
         if k == 0:
@@ -135,7 +133,7 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
         strapdown_step(s, prev, th, dvc, dt, C, dv_n)
         if k == reset_idx:
             s[:] = reset_state
-            aux[:AUX_OFFSET] = 0.0
+            aux[:AUX_BARO] = 0.0
             compensation(aux, Kg, Ka)
         gps_now = gi < n_gps and gps_idx[gi] == k
         baro_now = bi < n_baro and baro_idx[bi] == k
@@ -171,7 +169,7 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
                 else:
                     m = 1
                     # pressure altitude = h + offset (+ noise); h at the reading time
-                    z[0] = baro_z[bi] - (s[2] + s[5] * baro_tau[bi] + aux[AUX_OFFSET])
+                    z[0] = baro_z[bi] - (s[2] + s[5] * baro_tau[bi] + aux[AUX_BARO])
                     H[0, :] = 0.0
                     H[0, R + 2] = -1.0
                     H[0, n_imu] = 1.0

@@ -15,53 +15,13 @@ import numpy as np
 from numba import njit
 
 from imu_emulator.earth import OMEGA_IE, gravity_j2_n_trig, radii_from_sin_lat, radii_of_curvature
-from imu_emulator.rotations import quat_to_rotvec
-
-STATE_SIZE = 10
+from imu_emulator.rotations import qmul, quat_dcm_into, quat_to_rotvec, rotvec_quat
 
 
 @njit(cache=True)
 def cross(a0, a1, a2, b0, b1, b2):
     """a x b for scalar components."""
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-
-
-@njit(cache=True)
-def qmul(a0, a1, a2, a3, b0, b1, b2, b3):
-    """Hamilton product a * b of scalar-first quaternions given by components."""
-    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
-            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
-            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
-
-
-@njit(cache=True)
-def rotvec_quat(p0, p1, p2):
-    """Quaternion of the rotation vector (p0, p1, p2), exact (Groves eq. 2.40); below 0.01 rad
-    by its Taylor series to a^6, whose truncation (a^8 / 1e7) is below rounding."""
-    a2 = p0 * p0 + p1 * p1 + p2 * p2
-    if a2 < 1e-4:
-        c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0 - a2 * a2 * a2 / 46080.0
-        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0 - a2 * a2 * a2 / 645120.0
-    else:
-        a = np.sqrt(a2)
-        c = np.cos(0.5 * a)
-        k = np.sin(0.5 * a) / a
-    return c, k * p0, k * p1, k * p2
-
-
-@njit(cache=True)
-def quat_dcm_into(q0, q1, q2, q3, C):
-    """Write C_ab of q_ab into the (3, 3) buffer C (Groves eq. 2.34)."""
-    C[0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-    C[0, 1] = 2.0 * (q1 * q2 - q0 * q3)
-    C[0, 2] = 2.0 * (q1 * q3 + q0 * q2)
-    C[1, 0] = 2.0 * (q1 * q2 + q0 * q3)
-    C[1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-    C[1, 2] = 2.0 * (q2 * q3 - q0 * q1)
-    C[2, 0] = 2.0 * (q1 * q3 - q0 * q2)
-    C[2, 1] = 2.0 * (q2 * q3 + q0 * q1)
-    C[2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
 
 
 @njit(cache=True)

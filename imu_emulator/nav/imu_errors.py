@@ -18,14 +18,11 @@ grade accelerometer noise).
 """
 
 from dataclasses import dataclass, fields, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from imu_emulator.imu.model import ImuModel
 from imu_emulator.units import DPH_TO_RPS, DPSH_TO_RPSS, UG_TO_MPS2
-
-if TYPE_CHECKING:
-    from imu_emulator.imu.model import ImuModel
 
 
 def _zeros(n: int) -> np.ndarray:
@@ -80,7 +77,7 @@ class ImuErrorSigmas:
         return cls(*(_zeros(6 if f.name == "gyro_misalignment" else 3) for f in fields(cls)))
 
     @classmethod
-    def from_model(cls, model: "ImuModel") -> "ImuErrorSigmas":
+    def from_model(cls, model: ImuModel) -> "ImuErrorSigmas":
         """Defaults derived from the scenario's IMU error model (module docstring)."""
         g, a = model.gyro, model.accel
 

@@ -18,13 +18,23 @@ from imu_emulator.gnss import GnssFixes
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.nav import _kernels
 from imu_emulator.nav import _strapdown_kernels as sk
-from imu_emulator.nav._eskf_kernels import AUX_OFFSET, AUX_SIZE
 from imu_emulator.nav.baro import (
     OFFSET_RW_M_PER_SQRT_S,
     VERTICAL_ACCEL_FLOOR_MPS2_PER_SQRT_HZ,
     BaroMeasurements,
 )
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
+from imu_emulator.nav.layout import (
+    AUX_BA,
+    AUX_BARO,
+    AUX_BG,
+    AUX_SG,
+    AUX_SIZE,
+    IMU_STATE_COUNTS,
+    NAV,
+    NOMINAL_SIZE,
+    SG,
+)
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.nav.state import (
     ACCEL_BIAS,
@@ -40,7 +50,7 @@ from imu_emulator.nav.state import (
     extra_names,
     state_from_truth,
 )
-from imu_emulator.scenario import FilterConfig, NavConfig
+from imu_emulator.scenario_schema import FilterConfig, NavConfig
 from imu_emulator.units import URAD_TO_RAD
 
 R_FLOOR_M2 = 1e-6  # (1 mm)^2: keeps S positive definite for a noise-free sensor
@@ -178,19 +188,19 @@ def coast_reset(imu: ImuSamples, gnss: GnssFixes, config: NavConfig, truth: Trut
     ``"filter"`` or a flight without an outage."""
     t0 = float(imu.time_s[0] - imu.dt_s[0])
     if config.coast_start != "truth" or len(gnss.outages) == 0:
-        return -1, np.zeros(10)
+        return -1, np.zeros(NOMINAL_SIZE)
     if truth is None:
         raise ValueError("nav.coast_start = 'truth' needs the truth")
     _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gnss.outages)[:1, 0], t0)
     if idx.size == 0:
-        return -1, np.zeros(10)
+        return -1, np.zeros(NOMINAL_SIZE)
     return int(idx[0]), state_from_truth(truth, float(imu.time_s[idx[0]])).nominal()
 
 
 def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavConfig,
           sigmas: ImuErrorSigmas, truth: Truth | None) -> _Packed:
     n_imu = config.filter.states
-    if n_imu not in (15, 21, 27):
+    if n_imu not in IMU_STATE_COUNTS:
         raise ScenarioError(f"nav.filter.states = {n_imu}: must be one of 15, 21, 27")
     t0 = float(imu.time_s[0] - imu.dt_s[0])
     q_diag, arw2, vrw2 = process_noise(n_imu, sigmas)
@@ -224,13 +234,13 @@ def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: dict) -> NavSo
     return NavSolution(
         time_s=imu.time_s[pk.out_idx], lat_rad=state[:, 0], lon_rad=state[:, 1],
         alt_m=state[:, 2], v_n=state[:, 3:6], q_nb=state[:, 6:10], sigma_r_n=sigma[:, R_N],
-        sigma_v_n=sigma[:, V_N], sigma_att_n=sigma[:, PSI], gyro_bias=aux[:, 0:3],
-        sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, 3:6],
-        sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, 6:n_imu - 9],
-        sigma_extra=sigma[:, 15:n_imu], extra_names=extra_names(n_imu),
+        sigma_v_n=sigma[:, V_N], sigma_att_n=sigma[:, PSI], gyro_bias=aux[:, AUX_BG:AUX_BG + 3],
+        sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, AUX_BA:AUX_BA + 3],
+        sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, AUX_SG:n_imu - NAV],
+        sigma_extra=sigma[:, SG:n_imu], extra_names=extra_names(n_imu),
         gps_used=out["gps_used"], innovation_time_s=gnss.time_s[pk.gps_keep],
         innovation_std=out["innov"], gps_applied=out["gps_applied"], cov_r_n=out["cov_r"],
-        baro_offset_m=aux[:, AUX_OFFSET],
+        baro_offset_m=aux[:, AUX_BARO],
         sigma_baro_offset_m=sigma[:, n_imu])
 
 
@@ -239,7 +249,7 @@ OUTPUT_KEYS = ("state", "aux", "P", "cov_r", "gps_used", "innov", "gps_applied")
 
 def _outputs(pk: _Packed, runs: int, n_gps: int) -> dict:
     m, n = pk.out_idx.size, pk.n_imu + 1
-    return {"state": np.zeros((runs, m, 10)), "aux": np.zeros((runs, m, AUX_SIZE)),
+    return {"state": np.zeros((runs, m, NOMINAL_SIZE)), "aux": np.zeros((runs, m, AUX_SIZE)),
             "P": np.zeros((runs, m, n)), "cov_r": np.zeros((runs, m, 3, 3)),
             "gps_used": np.zeros((runs, m), dtype=np.bool_),
             "innov": np.full((runs, n_gps, 6), np.nan),
@@ -320,7 +330,7 @@ OUT_IDX_ARG = 21  # position of out_idx among the kernel arguments
 def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                         init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                         use_filter: bool = True,
-                        coast: tuple[int, np.ndarray] = (-1, np.zeros(10))) -> tuple:
+                        coast: tuple[int, np.ndarray] = (-1, np.zeros(NOMINAL_SIZE))) -> tuple:
     """The arguments of :func:`._kernels.navigate_runs` before its outputs (s0 ..
     reset_state), for callers that reduce each run's output in their own kernel; as
     :func:`navigate_batch`, with the coast start's (sample, state) of :func:`coast_reset`
@@ -364,7 +374,7 @@ def mechanize(imu: ImuSamples, init: NavState) -> np.ndarray:
         Row k: [lat_rad, lon_rad, alt_m, v_N, v_E, v_D, q_nb] at ``imu.time_s[k]``.
     """
     _check_imu(imu, batch=False)
-    out = np.empty((len(imu), 10))
+    out = np.empty((len(imu), NOMINAL_SIZE))
     sk.free_inertial(init.nominal(), np.ascontiguousarray(imu.dtheta_b, dtype=float),
                      np.ascontiguousarray(imu.dv_b, dtype=float),
                      np.ascontiguousarray(imu.dt_s, dtype=float), out)

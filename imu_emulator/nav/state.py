@@ -1,7 +1,8 @@
 """The navigator's state: the nominal navigation state, the error-state layout, and the
 (+) / (-) maps between them.
 
-Error state (true minus estimated), in this order:
+Error state (true minus estimated), in this order (the offsets are those of
+:mod:`imu_emulator.nav.layout`, which the kernels read; a test keeps this table equal to them):
 
 ========================  ======  ==============================================
 block                     size    meaning
@@ -27,18 +28,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from imu_emulator.flight.truth import Truth
-from imu_emulator.gnss import truth_at
 from imu_emulator.nav import _strapdown_kernels as sk
+from imu_emulator.nav import layout
 
-R_N = slice(0, 3)
-V_N = slice(3, 6)
-PSI = slice(6, 9)
-GYRO_BIAS = slice(9, 12)
-ACCEL_BIAS = slice(12, 15)
-GYRO_SCALE_FACTOR = slice(15, 18)
-ACCEL_SCALE_FACTOR = slice(18, 21)
-GYRO_MISALIGNMENT = slice(21, 27)
-IMU_STATE_COUNTS = (15, 21, 27)
+# the error-state blocks of :mod:`.layout` as slices
+R_N = slice(layout.R, layout.R + 3)
+V_N = slice(layout.V, layout.V + 3)
+PSI = slice(layout.PSI, layout.PSI + 3)
+GYRO_BIAS = slice(layout.BG, layout.BG + 3)
+ACCEL_BIAS = slice(layout.BA, layout.BA + 3)
+GYRO_SCALE_FACTOR = slice(layout.SG, layout.SG + 3)
+ACCEL_SCALE_FACTOR = slice(layout.SA, layout.SA + 3)
+GYRO_MISALIGNMENT = slice(layout.MG, layout.MG + 6)
 AXES = "xyz"
 MISALIGNMENT_NAMES = tuple(f"gyro_misalignment_{AXES[i]}{AXES[j]}"
                            for i in range(3) for j in range(3) if i != j)
@@ -97,10 +98,15 @@ class NavState:
     @classmethod
     def from_arrays(cls, nominal: np.ndarray, aux: np.ndarray) -> "NavState":
         """Inverse of :meth:`nominal` and :meth:`aux`."""
-        return cls(float(nominal[0]), float(nominal[1]), float(nominal[2]),
-                   np.array(nominal[3:6]), np.array(nominal[6:10]), np.array(aux[0:3]),
-                   np.array(aux[3:6]), np.array(aux[6:9]), np.array(aux[9:12]),
-                   np.array(aux[12:18]), float(aux[18]))
+        def block(values: np.ndarray, start: int, size: int) -> np.ndarray:
+            return np.array(values[start:start + size])
+
+        return cls(float(nominal[layout.LAT]), float(nominal[layout.LON]),
+                   float(nominal[layout.ALT]), block(nominal, layout.VEL, 3),
+                   block(nominal, layout.QUAT, 4), block(aux, layout.AUX_BG, 3),
+                   block(aux, layout.AUX_BA, 3), block(aux, layout.AUX_SG, 3),
+                   block(aux, layout.AUX_SA, 3), block(aux, layout.AUX_MG, 6),
+                   float(aux[layout.AUX_BARO]))
 
 
 def state_from_truth(truth: Truth, time_s: float) -> NavState:
@@ -113,7 +119,7 @@ def state_from_truth(truth: Truth, time_s: float) -> NavState:
     if not truth.time_s[0] - 1e-9 <= time_s <= truth.time_s[-1] + 1e-9:
         raise ValueError(f"time_s = {time_s} is outside the truth record "
                          f"[{truth.time_s[0]}, {truth.time_s[-1]}]")
-    lat, lon, alt, v_n, q_nb, _ = truth_at(truth, np.array([time_s]))
+    lat, lon, alt, v_n, q_nb, _ = truth.at(np.array([time_s]))
     return NavState(float(lat[0]), float(lon[0]), float(alt[0]), v_n[0], q_nb[0])
 
 
@@ -125,8 +131,8 @@ def boxplus(state: NavState, dx: np.ndarray) -> NavState:
     aux = state.aux()
     if len(dx) > 9:
         n_imu = len(dx) - 1
-        aux[: n_imu - 9] += dx[9:n_imu]
-        aux[-1] += dx[n_imu]
+        aux[layout.AUX_BG:layout.AUX_BG + n_imu - layout.NAV] += dx[layout.BG:n_imu]
+        aux[layout.AUX_BARO] += dx[n_imu]
     return NavState.from_arrays(nominal, aux)
 
 
@@ -137,21 +143,3 @@ def boxminus(a: NavState, b: NavState, n_imu: int = 15) -> np.ndarray:
     dx[9:n_imu] = (a.aux() - b.aux())[: n_imu - 9]
     dx[n_imu] = a.baro_offset_m - b.baro_offset_m
     return dx
-
-
-def navigation_errors(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,
-                      v_n: np.ndarray, q_nb: np.ndarray, truth: Truth,
-                      time_s: np.ndarray) -> np.ndarray:
-    """Estimate minus truth at ``time_s``, (k, 9): position N, E, D (m), velocity (m/s) and
-    attitude error (rad, C_nb,est = exp([e x]) C_nb,true) in NED.
-
-    The sign is the analyst's (what the navigator got wrong); the filter's error state is
-    its negative.
-    """
-    t_lat, t_lon, t_alt, t_v, t_q, _ = truth_at(truth, time_s)
-    out = np.empty((time_s.size, 9))
-    for k in range(time_s.size):
-        est = np.concatenate([[lat_rad[k], lon_rad[k], alt_m[k]], v_n[k], q_nb[k]])
-        true = np.concatenate([[t_lat[k], t_lon[k], t_alt[k]], t_v[k], t_q[k]])
-        sk.boxminus(est, true, out[k])
-    return out

@@ -10,13 +10,12 @@ with, to the autothrottle's tolerance).
 
 import numpy as np
 
-from imu_emulator.flight.fdm import load_settings
+from imu_emulator.aircraft_settings import bank_margin_rad, load_settings
 from imu_emulator.flight.hold import HoldGeometry
 from imu_emulator.flight.plan import plan_flight, wind_vector_ne
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.record.reader import Log
-from imu_emulator.scenario import Scenario
-from imu_emulator.units import DEG_TO_RAD
+from imu_emulator.scenario_schema import Scenario
 
 
 def _event_time(events: tuple[FlightEvent, ...], message: str, default: float) -> float:
@@ -40,8 +39,7 @@ def hold_tas_mps(log: Log, scenario: Scenario) -> float:
 
 def hold_geometry(log: Log, scenario: Scenario) -> HoldGeometry:
     """The racetrack the flight planned, re-planned at the TAS flown in the hold."""
-    settings = load_settings(scenario.aircraft.model)
-    margin_rad = settings.guidance["bank_margin_deg"] * DEG_TO_RAD
+    margin_rad = bank_margin_rad(load_settings(scenario.aircraft.model))
     return plan_flight(scenario, hold_tas_mps(log, scenario), margin_rad).hold
 
 

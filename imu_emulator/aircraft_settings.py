@@ -1,0 +1,82 @@
+"""The project's settings for each aircraft it flies, shipped as package data in
+``imu_emulator/aircraft/``: ``<model>.toml`` (the stock JSBSim model, its limits and the gains
+the project flies it with) and ``holding_autopilot.xml`` (the autopilot ``<system>`` added to
+every stock model at run time, :mod:`imu_emulator.flight.fdm`).
+
+The folder is found beside this module, so an installed package (``pip install .``) reads the
+copy it ships, wherever it is run from.
+"""
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from imu_emulator.errors import FlightError
+from imu_emulator.units import DEG_TO_RAD
+
+AIRCRAFT_DIR = Path(__file__).resolve().parent / "aircraft"
+AUTOPILOT_XML = AIRCRAFT_DIR / "holding_autopilot.xml"
+
+
+def load_aircraft_settings(model: str) -> dict:
+    """The project's settings for an aircraft as read: ``aircraft/<model>.toml``."""
+    path = AIRCRAFT_DIR / f"{model}.toml"
+    with path.open("rb") as fh:
+        return tomllib.load(fh)
+
+
+def available_aircraft() -> list[str]:
+    return sorted(p.stem for p in AIRCRAFT_DIR.glob("*.toml"))
+
+
+@dataclass(frozen=True)
+class AircraftSettings:
+    """``aircraft/<model>.toml``: the stock model and how the project flies it.
+
+    Attributes
+    ----------
+    model : settings name (``aircraft.model``).
+    jsbsim_model : stock JSBSim aircraft in the wheel.
+    ceiling_ft, hold_speed_kias : scenario validation limits and default.
+    stall_alpha_deg : angle of attack above which the flight ends with ``error:stall``.
+    retractable_gear : raise the gear before the initial conditions are run.
+    autopilot : gains of ``holding_autopilot.xml``, ``ap/gain/<key>`` with ``_`` -> ``-``.
+    guidance : LNAV gains and the bank margin kept for tracking (``flight/guidance.py``).
+    mixture_by_altitude : ((altitude ft, mixture command), ...) for piston engines, leaned
+        for best power (interpolated), or empty to leave the stock mixture.
+    """
+
+    model: str
+    jsbsim_model: str
+    ceiling_ft: float
+    hold_speed_kias: float
+    stall_alpha_deg: float
+    retractable_gear: bool
+    autopilot: dict
+    guidance: dict
+    mixture_by_altitude: tuple[tuple[float, float], ...] = ()
+
+
+def load_settings(model: str) -> AircraftSettings:
+    """Read ``aircraft/<model>.toml``; FlightError naming the file and the missing key."""
+    path = AIRCRAFT_DIR / f"{model}.toml"
+    try:
+        raw = load_aircraft_settings(model)
+    except FileNotFoundError:
+        raise FlightError(f"{path}: no such aircraft settings file") from None
+    try:
+        return AircraftSettings(
+            model=raw["model"], jsbsim_model=raw["jsbsim_model"],
+            ceiling_ft=float(raw["ceiling_ft"]), hold_speed_kias=float(raw["hold_speed_kias"]),
+            stall_alpha_deg=float(raw["stall_alpha_deg"]),
+            retractable_gear=bool(raw["retractable_gear"]), autopilot=dict(raw["autopilot"]),
+            guidance=dict(raw["guidance"]),
+            mixture_by_altitude=tuple((float(a), float(m))
+                                      for a, m in raw.get("mixture_by_altitude", ())))
+    except KeyError as exc:
+        raise FlightError(f"{path}: missing key {exc.args[0]}") from None
+
+
+def bank_margin_rad(settings: AircraftSettings) -> float:
+    """Bank kept in reserve for tracking when the bank limit sizes the turns."""
+    return settings.guidance["bank_margin_deg"] * DEG_TO_RAD

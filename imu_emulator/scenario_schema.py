@@ -1,0 +1,478 @@
+"""The scenario schema: every key of a scenario file, its type, default, allowed range and
+meaning, declared once as a field of a frozen dataclass (:func:`spec`), and the rules that need
+nothing but the keys themselves (rates that divide one another).
+
+Keys carry their unit (``altitude_ft``, ``speed_kias``); the stages convert them to SI through
+:mod:`imu_emulator.units`. This module imports no stage: every stage takes its configuration
+from here, and :mod:`imu_emulator.scenario` reads, resolves and validates a file into it.
+"""
+
+import dataclasses
+import math
+import re
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import tomli_w
+
+from imu_emulator.errors import ScenarioError
+from imu_emulator.imu_presets import PRESETS
+
+# FAA AIM 5-3-8, Table 5-3-1: maximum holding airspeed (KIAS) by altitude band (ft MSL).
+FAA_HOLD_SPEED_LIMITS_KIAS = ((6000.0, 200.0), (14000.0, 230.0), (math.inf, 265.0))
+
+
+def faa_max_holding_kias(altitude_ft: float) -> float:
+    """Maximum holding speed for an altitude (AIM 5-3-8)."""
+    return next(kias for top_ft, kias in FAA_HOLD_SPEED_LIMITS_KIAS if altitude_ft <= top_ft)
+
+
+def faa_leg_time_s(altitude_ft: float) -> float:
+    """Inbound leg time: 1 min at or below 14,000 ft, 1.5 min above (AIM 5-3-8)."""
+    return 60.0 if altitude_ft <= 14000.0 else 90.0
+
+
+# Small-angle keys (mounting, cross-axis misalignment, initial attitude sigmas) are used to
+# first order: sin a = a, cos a = 1, R = I + [a x]. The second-order term dropped, a^2 / 2, is
+# a / 2 of the term kept, so up to 0.05 rad (2.9 deg) the model is right to 2.5 % of itself.
+SMALL_ANGLE_MAX_RAD = 0.05
+SMALL_ANGLE_MAX_URAD = SMALL_ANGLE_MAX_RAD * 1e6
+# A run name becomes file names inside --out: a plain file stem, nothing a shell or a file
+# system treats specially.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+NAME_ALLOWED = ("a plain file stem: 1 to 100 of A-Z a-z 0-9 _ . + -, starting with a letter "
+                "or digit")
+# log_time is int64 nanoseconds from 1970 (it overflows in 2262): an epoch up to 2200 leaves
+# every flight this schema allows inside it.
+EPOCH_YEARS = (1970, 2200)
+# The LNAV guidance commands the bank this often; JSBSim steps a whole number of times between.
+GUIDANCE_HZ = 10.0
+# JSBSim's simulation/randomseed is a C int: a larger seed would wrap onto another one.
+JSBSIM_SEED_MAX = 2**31 - 1
+EPOCH_ALLOWED = (f"an ISO-8601 time with a zone, years {EPOCH_YEARS[0]} to {EPOCH_YEARS[1] - 1}"
+                 ", e.g. '2026-06-01T12:00:00Z'")
+
+
+def _is_name(value: str) -> bool:
+    return NAME_PATTERN.fullmatch(value) is not None
+
+
+def _is_epoch(value: str) -> bool:
+    try:
+        moment = datetime.fromisoformat(value)
+    except ValueError:
+        return False
+    return (moment.tzinfo is not None
+            and EPOCH_YEARS[0] <= moment.astimezone(UTC).year < EPOCH_YEARS[1])
+
+
+def _meta(*, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+          choices: tuple | None = None, shape: tuple = (), special: tuple = (),
+          divides: tuple = (), multiple_of: float | None = None,
+          check: Callable[[Any], bool] | None = None, allowed: str = "", doc: str = "") -> dict:
+    return {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "shape": shape,
+            "special": special, "divides": divides, "multiple_of": multiple_of, "check": check,
+            "allowed": allowed, "doc": doc}
+
+
+def spec(default: Any, **meta: Any) -> Any:
+    """A scenario key: its default and its rules (:func:`_meta`): bounds ``lo``/``hi`` (closed
+    unless ``lo_open``; per entry for an array), ``choices``, array ``shape``, ``special``
+    values allowed outside the bounds (``-1 = the inbound course``), ``divides``: keys whose
+    rate this rate must divide into a whole number, ``multiple_of``: a fixed rate that must
+    divide this one, ``check``: a predicate on the value, with
+    ``allowed`` saying what it accepts."""
+    meta = _meta(**meta)
+    if isinstance(default, list):
+        return field(default_factory=lambda: [row.copy() if isinstance(row, list) else row
+                                              for row in default], metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _zeros(*shape: int) -> list:
+    return [0.0] * shape[0] if len(shape) == 1 else [[0.0] * shape[1] for _ in range(shape[0])]
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    model: str = spec("c172p", doc="settings file aircraft/<model>.toml")
+
+
+@dataclass(frozen=True)
+class HoldConfig:
+    fix_lat_deg: float = spec(40.0, lo=-80.0, hi=80.0, doc="holding fix latitude")
+    fix_lon_deg: float = spec(-75.0, lo=-180.0, hi=180.0, doc="holding fix longitude")
+    cycles: int = spec(5, lo=1, hi=50, doc="racetrack circuits flown")
+    inbound_course_deg: float = spec(360.0, lo=0.0, hi=360.0, doc="true course to the fix")
+    turn: str = spec("right", choices=("right", "left"), doc="direction of the holding turns")
+    altitude_ft: float = spec(5000.0, lo=1000.0, doc="holding altitude, pressure altitude")
+    speed_kias: float = spec(0.0, lo=0.0,
+                             doc="0 = the aircraft's holding speed, capped at the AIM limit")
+    leg_time_s: float = spec(0.0, lo=0.0, hi=900.0, doc="0 = AIM: 60 s <= 14,000 ft, else 90 s")
+    max_bank_deg: float = spec(25.0, lo=5.0, hi=45.0, doc="bank limit in turns")
+    turn_rate_dps: float = spec(3.0, lo=0.5, hi=6.0, doc="commanded turn rate")
+    allow_speed_above_faa_limit: bool = spec(False, doc="fly above the AIM speed limit")
+
+
+@dataclass(frozen=True)
+class ApproachConfig:
+    heading_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
+                              doc="arrival true heading; -1 = the inbound course (direct entry)")
+    minutes_to_fix: float = spec(2.0, lo=0.5, hi=30.0, doc="en-route time before the fix")
+
+
+@dataclass(frozen=True)
+class ExitConfig:
+    straight_min: float = spec(0.0, lo=0.0, hi=120.0,
+                               doc="straight coast on the inbound course after the hold")
+
+
+NM_TO_FT = 1852.0 / 0.3048
+# ICAO PANS-OPS (Doc 8168) Vol. II: the final segment's descent angle (optimum 3 deg, 2.5 to
+# 3.5 deg for a non-precision approach), the initial segment's descent gradient (at most 8 %),
+# the intermediate one's (at most 5.2 %, the 3 deg of the final), a straight-in final course
+# within 30 deg of the intermediate, and the missed approach's nominal climb gradient (2.5 %).
+GLIDEPATH_DEG = (2.5, 3.5)
+INITIAL_GRADIENT_MAX = 0.08
+INTERMEDIATE_GRADIENT_MAX = 0.052
+STRAIGHT_IN_OFFSET_MAX_DEG = 30.0
+
+
+@dataclass(frozen=True)
+class ApproachContainmentConfig:
+    initial_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                             doc="containment of the initial segment, IAF to IF (PANS-OPS)")
+    intermediate_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                                  doc="containment of the intermediate segment, IF to FAF")
+    final_nm: float = spec(0.3, lo=0.0, lo_open=True,
+                           doc="containment of the final segment, FAF to MAPt")
+    missed_nm: float = spec(1.0, lo=0.0, lo_open=True,
+                            doc="containment of the missed approach, MAPt to its end")
+
+
+@dataclass(frozen=True)
+class ApproachProcedureConfig:
+    enabled: bool = spec(False, doc="after the last holding cycle, fly the RNAV (GNSS) "
+                                    "straight-in approach from the holding fix (the IAF)")
+    course_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
+                             doc="true final approach course; -1 = the inbound course; "
+                                 "within 30 deg of it")
+    if_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IAF to IF along the course")
+    faf_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IF to FAF")
+    mapt_distance_nm: float = spec(5.0, lo=1.0, hi=15.0, doc="FAF to MAPt")
+    if_altitude_ft: float = spec(3000.0, lo=500.0, doc="altitude at the IF")
+    faf_altitude_ft: float = spec(2500.0, lo=500.0, doc="altitude at the FAF")
+    mda_ft: float = spec(1000.0, lo=200.0, doc="minimum descent altitude, held to the MAPt")
+    glidepath_deg: float = spec(3.0, lo=GLIDEPATH_DEG[0], hi=GLIDEPATH_DEG[1],
+                                doc="final descent angle from the FAF to the MDA")
+    missed_approach: bool = spec(False, doc="at the MAPt, climb straight ahead")
+    missed_climb_pct: float = spec(2.5, lo=2.0, hi=8.0, doc="missed-approach climb gradient")
+    missed_altitude_ft: float = spec(3000.0, lo=500.0, doc="missed-approach altitude")
+    missed_distance_nm: float = spec(5.0, lo=1.0, hi=30.0,
+                                     doc="length of the straight missed approach flown")
+    containment: ApproachContainmentConfig = field(default_factory=ApproachContainmentConfig)
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    from_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true direction the wind blows from")
+    speed_kt: float = spec(0.0, lo=0.0, hi=100.0, doc="steady wind speed")
+    turbulence: str = spec("none", choices=("none", "light", "moderate", "severe"),
+                           doc="MIL-spec turbulence, seeded from the scenario seed")
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    rate_hz: float = spec(200.0, lo=50.0, hi=1000.0, multiple_of=GUIDANCE_HZ,
+                          doc="JSBSim integration rate; a multiple of the 10 Hz guidance rate")
+
+
+@dataclass(frozen=True)
+class GyroConfig:
+    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+                              hi=SMALL_ANGLE_MAX_RAD,
+                              doc="cross-axis coupling, row = sensing axis, zero diagonal")
+    scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
+    bias_deg_h: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
+    bias_instability_deg_h: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
+                                     doc="Gauss-Markov correlation time")
+    random_walk_deg_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ARW, deg/sqrt(h)")
+    rate_random_walk_deg_h_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="deg/h/sqrt(h)")
+    quantization_rad: float = spec(0.0, lo=0.0, doc="LSB of delta-theta")
+    g_sensitivity_deg_h_g: list = spec(_zeros(3, 3), shape=(3, 3), doc="deg/h per g")
+
+
+@dataclass(frozen=True)
+class AccelConfig:
+    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+                              hi=SMALL_ANGLE_MAX_RAD,
+                              doc="cross-axis coupling, row = sensing axis, zero diagonal")
+    scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
+    bias_ug: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
+    bias_instability_ug: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
+                                     doc="Gauss-Markov correlation time")
+    random_walk_mps_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="VRW, m/s/sqrt(h)")
+    rate_random_walk_ug_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ug/sqrt(h)")
+    quantization_mps: float = spec(0.0, lo=0.0, doc="LSB of delta-v")
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    preset: str = spec("perfect", choices=tuple(PRESETS),
+                       doc="base error model; explicit imu keys override it")
+    rate_hz: float = spec(100.0, lo=1.0, hi=2000.0, divides=("flight.rate_hz",),
+                          doc="IMU sample rate; must divide flight.rate_hz")
+    output_word: str = spec("float64", choices=("float32", "float64"),
+                            doc="precision of the increments the IMU outputs (remainder "
+                                "carried); every preset but perfect sets float32")
+    mounting_urad: list = spec(_zeros(3), shape=(3,), lo=-SMALL_ANGLE_MAX_URAD,
+                               hi=SMALL_ANGLE_MAX_URAD,
+                               doc="IMU-to-body mounting error, small angles (roll, pitch, yaw)")
+    gyro: GyroConfig = field(default_factory=GyroConfig)
+    accel: AccelConfig = field(default_factory=AccelConfig)
+
+
+@dataclass(frozen=True)
+class GpsFaultConfig:
+    kind: str = spec("none", choices=("none", "step", "ramp"),
+                     doc="fault added to the position fixes: a step or a ramp from start_s")
+    start_s: float = spec(0.0, lo=0.0, doc="fault onset, s from scenario start")
+    duration_s: float = spec(0.0, lo=0.0, doc="0 = until the end of the flight")
+    step_m: float = spec(0.0, lo=0.0, doc="step size, horizontal")
+    ramp_mps: float = spec(0.0, lo=0.0, doc="ramp rate, horizontal")
+    bearing_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true bearing of the fault offset")
+
+
+@dataclass(frozen=True)
+class AssumedImuConfig(ImuConfig):
+    """``[nav.assumed_imu]``: what the navigator believes about the IMU (its datasheet), the
+    same keys as ``[imu]``; the truth unit is not changed by it."""
+
+    preset: str = spec("datasheet", choices=("datasheet", *PRESETS),
+                       doc="datasheet: the terms the [imu] preset's datasheet publishes "
+                           "(the paper's classes: none, their misalignment is not on it)")
+
+
+@dataclass(frozen=True)
+class OutageWindow:
+    start: Any = spec("hold_entry", doc="time in s, or an event: hold_entry, hold_exit, "
+                                        "segment:<n>, exit_straight_end, fix:IF, fix:FAF, "
+                                        "fix:MAPt, missed_approach")
+    end: Any = spec("hold_exit")
+
+
+@dataclass(frozen=True)
+class GpsConfig:
+    rate_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=100.0, doc="fix rate")
+    position_sigma_m: float = spec(2.0, lo=0.0, doc="horizontal 1-sigma white noise per axis")
+    vertical_sigma_m: float = spec(3.0, lo=0.0, doc="vertical 1-sigma white noise")
+    velocity_sigma_mps: float = spec(0.05, lo=0.0, doc="1-sigma white noise per axis")
+    lever_arm_m: list = spec(_zeros(3), shape=(3,), doc="antenna in body axes from the IMU")
+    outage: list = spec([], doc="windows GPS is withheld; start/end in s or an event: "
+                                "hold_entry, hold_exit, segment:<n>, exit_straight_end, "
+                                "fix:IF, fix:FAF, fix:MAPt, missed_approach")
+    fault: GpsFaultConfig = field(default_factory=GpsFaultConfig)
+
+
+@dataclass(frozen=True)
+class BaroConfig:
+    rate_hz: float = spec(10.0, lo=0.0, lo_open=True, hi=100.0, doc="baro reading rate")
+    bias_m: float = spec(0.0, doc="pressure-altitude bias")
+    noise_sigma_m: float = spec(1.0, lo=0.0, doc="pressure-altitude white noise 1-sigma")
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    states: int = spec(15, choices=(15, 21, 27),
+                       doc="15; 21 adds gyro and accel scale factors; 27 also gyro misalignment")
+    covariance_rate_hz: float = spec(10.0, lo=0.1, hi=2000.0, divides=("imu.rate_hz",),
+                                     doc="covariance propagation rate; must divide imu.rate_hz")
+    init_position_sigma_m: float = spec(1.0, lo=0.0, lo_open=True, doc="initial 1-sigma, per axis")
+    init_velocity_sigma_mps: float = spec(0.05, lo=0.0, lo_open=True,
+                                          doc="initial 1-sigma, per axis")
+    init_attitude_sigma_urad: float = spec(100.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
+                                           doc="initial roll/pitch 1-sigma")
+    init_heading_sigma_urad: float = spec(1000.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
+                                          doc="initial heading 1-sigma")
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    false_alarm_probability: float = spec(1e-5, lo=0.0, lo_open=True, hi=0.5,
+                                          doc="chi-square test of each GPS update (NIS, 6 "
+                                              "dof): P(reject | fault-free)")
+
+
+@dataclass(frozen=True)
+class NavConfig:
+    init: str = spec("truth", choices=("truth", "drawn"),
+                     doc="truth: zero initial error; drawn: from the initial covariance")
+    output_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("imu.rate_hz",),
+                            doc="rate of /nav/state and /nav/error; must divide imu.rate_hz")
+    coast_start: str = spec("filter", choices=("filter", "truth"),
+                            doc="filter: coast from the GPS-aided estimate; truth: nav state "
+                                "set to truth when GPS is first withheld (the paper's "
+                                "perfect calibration)")
+    filter: FilterConfig = field(default_factory=FilterConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
+    assumed_imu: AssumedImuConfig = field(default_factory=AssumedImuConfig)
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    imu_ros: bool = spec(True, doc="also write /imu/ros as ROS 2 sensor_msgs/msg/Imu")
+    imu_ros_hz: float = spec(10.0, lo=0.0, lo_open=True, hi=1000.0, special=(0.0,),
+                             divides=("imu.rate_hz",),
+                             doc="/imu/ros rate (block-mean rates), must divide imu.rate_hz; "
+                                 "0 = every IMU sample")
+    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("flight.rate_hz",),
+                           doc="rate of /truth/state; must divide flight.rate_hz")
+    fix_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0,
+                         divides=("flight.rate_hz", "nav.output_hz"),
+                         doc="rate of /truth/fix and /nav/fix (map tracks); must divide "
+                             "nav.output_hz")
+    imu_samples_per_message: int = spec(10, lo=1, hi=1000,
+                                        doc="consecutive IMU samples in each /imu message")
+
+
+@dataclass(frozen=True)
+class ContainmentConfig:
+    hal_m: float = spec(555.6, lo=0.0, lo_open=True,
+                        doc="horizontal alert limit the run is judged against; NPA 0.3 NM")
+    val_m: float = spec(50.0, lo=0.0, lo_open=True, doc="vertical alert limit (LPV 50 m)")
+    integrity_risk: float = spec(1e-7, lo=0.0, lo_open=True, hi=0.1,
+                                 doc="P(HPE > HPL) allowed per epoch; sets K_H and K_V")
+
+
+@dataclass(frozen=True)
+class MonteCarloConfig:
+    runs: int = spec(1000, lo=1, doc="IMU realizations drawn over the one flight")
+    navigator: str = spec("filter", choices=("filter", "free_inertial"),
+                          doc="filter: the GPS/baro-aided ESKF; free_inertial: mechanize only")
+    batch_memory_mb: float = spec(1024.0, lo=16.0,
+                                  doc="memory bound of one batch of runs (IMU samples + nav)")
+    population: dict = field(default_factory=dict, metadata=_meta(
+        doc="per error term a distribution; schema in imu_emulator.montecarlo.population"))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = spec("scenario", check=_is_name, allowed=NAME_ALLOWED,
+                     doc="run name, the stem of the files written; defaults to the file's stem")
+    seed: int = spec(0, lo=0, hi=JSBSIM_SEED_MAX,
+                     doc="seeds every random stage (JSBSim's turbulence takes a 32-bit int)")
+    epoch_utc: str = spec("2026-06-01T12:00:00Z", check=_is_epoch, allowed=EPOCH_ALLOWED,
+                          doc="UTC time of t = 0")
+    aircraft: AircraftConfig = field(default_factory=AircraftConfig)
+    hold: HoldConfig = field(default_factory=HoldConfig)
+    approach: ApproachConfig = field(default_factory=ApproachConfig)
+    exit: ExitConfig = field(default_factory=ExitConfig)
+    approach_procedure: ApproachProcedureConfig = field(default_factory=ApproachProcedureConfig)
+    wind: WindConfig = field(default_factory=WindConfig)
+    flight: FlightConfig = field(default_factory=FlightConfig)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    gps: GpsConfig = field(default_factory=GpsConfig)
+    baro: BaroConfig = field(default_factory=BaroConfig)
+    nav: NavConfig = field(default_factory=NavConfig)
+    record: RecordConfig = field(default_factory=RecordConfig)
+    containment: ContainmentConfig = field(default_factory=ContainmentConfig)
+    montecarlo: MonteCarloConfig = field(default_factory=MonteCarloConfig)
+
+
+
+
+def _bound_text(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() and abs(x) >= 1e6 else f"{x:g}"
+
+
+def allowed_text(meta: dict, typ: type) -> str:
+    if meta["allowed"]:
+        return meta["allowed"]
+    if meta["choices"]:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    bounds = []
+    if meta["lo"] is not None:
+        bounds.append(f"{'>' if meta['lo_open'] else '>='} {_bound_text(meta['lo'])}")
+    if meta["hi"] is not None:
+        bounds.append(f"<= {_bound_text(meta['hi'])}")
+    if meta["shape"]:
+        kind = "a list of 3 numbers" if meta["shape"] == (3,) else "a 3x3 list of numbers"
+        return kind + (", each " + " and ".join(bounds) if bounds else "")
+    name = {int: "an integer", float: "a number", str: "a string", bool: "true or false"}.get(
+        typ, typ.__name__)
+    text = name + (" " + " and ".join(bounds) if bounds else "")
+    return " or ".join([f"{v:g}" for v in meta["special"]] + [text])
+
+
+APPROACH_EVENTS = ("fix:IF", "fix:FAF", "fix:MAPt", "missed_approach")
+
+
+OUTAGE_EVENTS = ("hold_entry", "hold_exit", "exit_straight_end", *APPROACH_EVENTS)
+
+
+def leaf_fields(cls: type, prefix: str = "") -> Iterator[tuple[str, dataclasses.Field]]:
+    """(dotted key, field) of every key of a config dataclass, tables flattened."""
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(f.type):
+            yield from leaf_fields(f.type, prefix + f.name + ".")
+        else:
+            yield prefix + f.name, f
+
+
+def _value(s: Scenario, key: str) -> Any:
+    node = s
+    for part in key.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def check_rates(s: Scenario, source: str) -> None:
+    """Every rate with ``divides`` in its rules divides those keys' rates by a whole number, so
+    its samples fall exactly on theirs (the IMU samples whole JSBSim steps, the navigator
+    outputs whole IMU samples, the log decimates whole rows)."""
+    for key, f in leaf_fields(Scenario):
+        rate = _value(s, key)
+        if rate in f.metadata["special"]:
+            continue
+        for target in f.metadata["divides"]:
+            if not _whole(_value(s, target) / rate):
+                raise ScenarioError(f"{source}: {key} = {rate:g}: must divide {target} = "
+                                    f"{_value(s, target):g} by a whole number")
+        step = f.metadata["multiple_of"]
+        if step is not None and not _whole(rate / step):
+            raise ScenarioError(f"{source}: {key} = {rate:g}: must be a whole multiple of "
+                                f"{step:g}")
+
+
+def _whole(ratio: float) -> bool:
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
+
+
+def _toml_value(value: Any) -> str:
+    """A key's default as the TOML text shown in the key table (inline, one line)."""
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return tomli_w.dumps({"v": value})[len("v = "):].rstrip("\n")
+
+
+def keys_markdown() -> str:
+    """Every scenario key as a Markdown table (key, default, allowed, meaning): the README's
+    key reference is this text, and a test keeps the two equal."""
+    rows = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
+    _key_rows(Scenario, "", rows)
+    return "\n".join(rows) + "\n"
+
+
+def _key_rows(cls: type, prefix: str, rows: list[str]) -> None:
+    for key, f in leaf_fields(cls, prefix):
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        allowed = "list of {start, end}" if key == "gps.outage" else (
+            "table" if isinstance(default, dict) else allowed_text(f.metadata, f.type))
+        shown = _toml_value(default).replace("|", "\\|")
+        rows.append(f"| `{key}` | `{shown}` | {allowed} | {f.metadata.get('doc', '')} |")
