@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from imu_emulator.earth import geodetic_to_ecef
 from imu_emulator.nav._kernels import navigate_run
+from imu_emulator.nav.kernel_io import Increments, NavOutputs
 
 
 @njit(cache=True)
@@ -95,48 +96,38 @@ def outage_summary(state, rows, truth_r_e, C_en_rows, end_row, out):
 
 
 @njit(cache=True, parallel=True)
-def navigate_summaries(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta,
-                       dv, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z,
-                       baro_r, cov_dt, out_idx, nis_gate, reset_idx, reset_state, units,
-                       float32_words, rows, truth_r_e,
-                       C_en_rows, end_row, chunks, out):
-    """Navigate each run (:func:`imu_emulator.nav._kernels.navigate_run`, arguments as
-    :func:`~imu_emulator.nav._kernels.navigate_runs` with one s0, aux0, gps_z and baro_z
-    shared by every run) and keep only its :func:`outage_summary` in ``out`` (runs, 5).
+def navigate_summaries(s0, aux0, model, imu, gps, baro, schedule, units, float32_words, rows,
+                       truth_r_e, C_en_rows, end_row, chunks, out):
+    """Navigate each run (:func:`imu_emulator.nav._kernels.navigate_run`, the records of
+    :mod:`imu_emulator.nav.kernel_io` as :func:`~imu_emulator.nav._kernels.navigate_runs`
+    takes them, with one s0, aux0, ``gps.z`` and ``baro.z`` shared by every run) and keep
+    only its :func:`outage_summary` in ``out`` (runs, 5).
 
-    ``units``: None navigates the runs' increments ``dtheta``, ``dv`` (runs, N, 3); else
-    (A_g, G_g, bg_dt, A_a, ba_dt) with a leading runs axis, and run r navigates the
-    :func:`unit_increments` of unit r over the perfect increments ``dtheta[0]``, ``dv[0]``
-    (1, N, 3), made as it goes and rounded to float32 output words if ``float32_words``.
+    ``units``: None navigates the runs' increments ``imu.dtheta``, ``imu.dv`` (runs, N, 3);
+    else (A_g, G_g, bg_dt, A_a, ba_dt) with a leading runs axis, and run r navigates the
+    :func:`unit_increments` of unit r over the perfect increments ``imu.dtheta[0]``,
+    ``imu.dv[0]`` (1, N, 3), made as it goes and rounded to float32 output words if
+    ``float32_words``.
 
     The runs are split into ``chunks`` consecutive chunks run in parallel, each navigating
     its runs one after another into output rows (and increments) allocated once per chunk.
     """
     runs = out.shape[0]
-    m, n, N = out_idx.shape[0], P0.shape[0], dt_imu.shape[0]
+    m, n, N = schedule.out_idx.shape[0], model.P0.shape[0], imu.dt.shape[0]
     for c in prange(chunks):
-        state = np.empty((m, 10))
-        aux = np.empty((m, aux0.shape[0]))
-        p_diag = np.empty((m, n))
-        cov_r = np.empty((m, 3, 3))
-        gps_used = np.empty(m, dtype=np.bool_)
-        innov = np.empty((gps_z.shape[0], 6))
-        applied = np.empty(gps_z.shape[0], dtype=np.bool_)
+        outputs = NavOutputs(np.empty((m, 10)), np.empty((m, aux0.shape[0])), np.empty((m, n)),
+                             np.empty((m, 3, 3)), np.empty(m, dtype=np.bool_),
+                             np.empty((gps.z.shape[0], 6)),
+                             np.empty(gps.z.shape[0], dtype=np.bool_))
         th_r = np.empty((N if units is not None else 0, 3))
         dv_r = np.empty_like(th_r)
         for r in range(c * runs // chunks, (c + 1) * runs // chunks):
             if units is not None:
                 A_g, G_g, bg_dt, A_a, ba_dt = units
-                unit_increments(dtheta[0], dv[0], A_g[r], G_g[r], bg_dt[r], A_a[r], ba_dt[r],
-                                False, float32_words, th_r, dv_r)
-                navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
-                             th_r, dv_r, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx,
-                             baro_tau, baro_z, baro_r, cov_dt, out_idx, nis_gate, reset_idx,
-                             reset_state, state, aux, p_diag, cov_r, gps_used, innov, applied)
+                unit_increments(imu.dtheta[0], imu.dv[0], A_g[r], G_g[r], bg_dt[r], A_a[r],
+                                ba_dt[r], False, float32_words, th_r, dv_r)
+                run_imu = Increments(imu.dt, th_r, dv_r)
             else:
-                navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu,
-                             dtheta[r], dv[r], gps_idx, gps_tau, gps_z, gps_r, lever_b,
-                             baro_idx, baro_tau, baro_z, baro_r, cov_dt, out_idx, nis_gate,
-                             reset_idx, reset_state, state, aux, p_diag, cov_r, gps_used,
-                             innov, applied)
-            outage_summary(state, rows, truth_r_e, C_en_rows, end_row, out[r])
+                run_imu = Increments(imu.dt, imu.dtheta[r], imu.dv[r])
+            navigate_run(s0, aux0, model, run_imu, gps, baro, schedule, outputs)
+            outage_summary(outputs.state, rows, truth_r_e, C_en_rows, end_row, out[r])

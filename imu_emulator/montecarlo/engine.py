@@ -50,7 +50,6 @@ from imu_emulator.nav import (
 )
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR
 from imu_emulator.nav.navigator import (
-    OUT_IDX_ARG,
     batch_kernel_inputs,
     coast_reset,
     output_indices,
@@ -60,7 +59,6 @@ from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
 
 BYTES_PER_DOUBLE = 8
-SHARED_RUN_ARGS = (0, 1, 13, 18)  # s0, aux0, gps_z, baro_z of batch_kernel_inputs
 RESULT_FIELDS = ("horizontal_error_m_at_outage_end", "horizontal_error_m_max_in_outage",
                  "time_s_of_max_in_outage", "north_error_m_at_outage_end",
                  "east_error_m_at_outage_end")
@@ -271,13 +269,14 @@ def navigate_and_summarize(shared: Shared, runs: np.ndarray, models: list[ImuMod
         imu = ImuSamples(ideal.time_s, ideal.dt_s, ideal.dtheta_b[None], ideal.dv_b[None])
     else:
         imu, units = batch_imu(shared, runs, models, out), None
-    args = list(batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
-                                    shared.scenario.nav, shared.sigmas,
-                                    use_filter=shared.use_filter, coast=shared.coast))
-    if not np.array_equal(imu.time_s[args[OUT_IDX_ARG]], shared.out_time_s):
+    args = batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
+                               shared.scenario.nav, shared.sigmas, use_filter=shared.use_filter,
+                               coast=shared.coast)
+    if not np.array_equal(imu.time_s[args.schedule.out_idx], shared.out_time_s):
         raise ValueError("navigator output times differ from the prepared ones")
-    for i in SHARED_RUN_ARGS:  # the one initial state, GPS and baro draw of every run
-        args[i] = args[i][0]
+    # the one initial state, GPS and baro draw of every run
+    args = args._replace(s0=args.s0[0], aux0=args.aux0[0], gps=args.gps._replace(z=args.gps.z[0]),
+                         baro=args.baro._replace(z=args.baro.z[0]))
     summary = np.empty((len(runs), 5))
     _kernels.navigate_summaries(*args, units, shared.float32_words, shared.rows,
                                 shared.truth_r_e, shared.C_en_rows, shared.end_row,

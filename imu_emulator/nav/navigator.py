@@ -24,6 +24,15 @@ from imu_emulator.nav.baro import (
     BaroMeasurements,
 )
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
+from imu_emulator.nav.kernel_io import (
+    BaroEpochs,
+    FilterModel,
+    GpsEpochs,
+    Increments,
+    KernelInputs,
+    NavOutputs,
+    Schedule,
+)
 from imu_emulator.nav.layout import (
     AUX_BA,
     AUX_BARO,
@@ -227,10 +236,10 @@ def _gps_z(gnss: GnssFixes, keep: np.ndarray) -> np.ndarray:
     return np.column_stack([gnss.lat_rad, gnss.lon_rad, gnss.alt_m, gnss.v_n])[keep]
 
 
-def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: dict) -> NavSolution:
+def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: NavOutputs) -> NavSolution:
     n_imu = pk.n_imu
-    state, aux, p_diag = out["state"], out["aux"], out["P"]
-    sigma = np.sqrt(np.maximum(p_diag, 0.0))
+    state, aux = out.state, out.aux
+    sigma = np.sqrt(np.maximum(out.P, 0.0))
     return NavSolution(
         time_s=imu.time_s[pk.out_idx], lat_rad=state[:, 0], lon_rad=state[:, 1],
         alt_m=state[:, 2], v_n=state[:, 3:6], q_nb=state[:, 6:10], sigma_r_n=sigma[:, R_N],
@@ -238,22 +247,19 @@ def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: dict) -> NavSo
         sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, AUX_BA:AUX_BA + 3],
         sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, AUX_SG:n_imu - NAV],
         sigma_extra=sigma[:, SG:n_imu], extra_names=extra_names(n_imu),
-        gps_used=out["gps_used"], innovation_time_s=gnss.time_s[pk.gps_keep],
-        innovation_std=out["innov"], gps_applied=out["gps_applied"], cov_r_n=out["cov_r"],
+        gps_used=out.gps_used, innovation_time_s=gnss.time_s[pk.gps_keep],
+        innovation_std=out.innov, gps_applied=out.gps_applied, cov_r_n=out.cov_r,
         baro_offset_m=aux[:, AUX_BARO],
         sigma_baro_offset_m=sigma[:, n_imu])
 
 
-OUTPUT_KEYS = ("state", "aux", "P", "cov_r", "gps_used", "innov", "gps_applied")
-
-
-def _outputs(pk: _Packed, runs: int, n_gps: int) -> dict:
+def _outputs(pk: _Packed, runs: int, n_gps: int) -> NavOutputs:
     m, n = pk.out_idx.size, pk.n_imu + 1
-    return {"state": np.zeros((runs, m, NOMINAL_SIZE)), "aux": np.zeros((runs, m, AUX_SIZE)),
-            "P": np.zeros((runs, m, n)), "cov_r": np.zeros((runs, m, 3, 3)),
-            "gps_used": np.zeros((runs, m), dtype=np.bool_),
-            "innov": np.full((runs, n_gps, 6), np.nan),
-            "gps_applied": np.zeros((runs, n_gps), dtype=np.bool_)}
+    return NavOutputs(state=np.zeros((runs, m, NOMINAL_SIZE)), aux=np.zeros((runs, m, AUX_SIZE)),
+                      P=np.zeros((runs, m, n)), cov_r=np.zeros((runs, m, 3, 3)),
+                      gps_used=np.zeros((runs, m), dtype=np.bool_),
+                      innov=np.full((runs, n_gps, 6), np.nan),
+                      gps_applied=np.zeros((runs, n_gps), dtype=np.bool_))
 
 
 def _check_imu(imu: ImuSamples, batch: bool) -> None:
@@ -294,8 +300,8 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
 def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                   init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas,
                   use_filter: bool, truth: Truth | None
-                  ) -> tuple[_Packed, list[GnssFixes], tuple]:
-    """(packed, gnss per run, the kernel arguments before its outputs) of a batch."""
+                  ) -> tuple[_Packed, list[GnssFixes], KernelInputs]:
+    """(packed, gnss per run, the kernel's inputs) of a batch."""
     _check_imu(imu, batch=True)
     runs = imu.dtheta_b.shape[0]
 
@@ -313,31 +319,30 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
     gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gnss]).reshape(
         runs, -1, 6))
     baro_z = np.ascontiguousarray(np.stack([b.pressure_altitude_m[pk.baro_keep] for b in baro]))
-    args = (np.stack([s.nominal() for s in init]), np.stack([s.aux() for s in init]), pk.P0,
-            pk.q_diag, pk.arw2, pk.vrw2, pk.n_imu, use_filter,
-            np.ascontiguousarray(imu.dt_s, dtype=float),
-            np.ascontiguousarray(imu.dtheta_b, dtype=float),
-            np.ascontiguousarray(imu.dv_b, dtype=float), pk.gps_idx, pk.gps_tau, gps_z,
-            pk.gps_r, pk.lever_b, pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r, pk.cov_dt,
-            pk.out_idx, pk.nis_gate, pk.reset_idx, pk.reset_state)
+    args = KernelInputs(
+        s0=np.stack([s.nominal() for s in init]), aux0=np.stack([s.aux() for s in init]),
+        model=FilterModel(pk.P0, pk.q_diag, pk.arw2, pk.vrw2, pk.n_imu, use_filter, pk.cov_dt,
+                          pk.nis_gate),
+        imu=Increments(np.ascontiguousarray(imu.dt_s, dtype=float),
+                       np.ascontiguousarray(imu.dtheta_b, dtype=float),
+                       np.ascontiguousarray(imu.dv_b, dtype=float)),
+        gps=GpsEpochs(pk.gps_idx, pk.gps_tau, gps_z, pk.gps_r, pk.lever_b),
+        baro=BaroEpochs(pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r),
+        schedule=Schedule(pk.out_idx, pk.reset_idx, pk.reset_state))
     return pk, gnss, args
-
-
-RUN_AXIS_ARGS = (0, 1, 9, 10, 13, 18)  # kernel arguments with a leading runs axis
-OUT_IDX_ARG = 21  # position of out_idx among the kernel arguments
 
 
 def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                         init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                         use_filter: bool = True,
-                        coast: tuple[int, np.ndarray] = (-1, np.zeros(NOMINAL_SIZE))) -> tuple:
-    """The arguments of :func:`._kernels.navigate_runs` before its outputs (s0 ..
-    reset_state), for callers that reduce each run's output in their own kernel; as
-    :func:`navigate_batch`, with the coast start's (sample, state) of :func:`coast_reset`
-    given instead of the truth."""
+                        coast: tuple[int, np.ndarray] = (-1, np.zeros(NOMINAL_SIZE))
+                        ) -> KernelInputs:
+    """The inputs of :func:`._kernels.navigate_runs`, for callers that reduce each run's
+    output in their own kernel; as :func:`navigate_batch`, with the coast start's (sample,
+    state) of :func:`coast_reset` given instead of the truth."""
     args = _batch_inputs(imu, gnss, baro, init, dataclasses.replace(config, coast_start="filter"),
                          sigmas, use_filter, None)[2]
-    return (*args[:-2], *coast)
+    return args._replace(schedule=Schedule(args.schedule.out_idx, *coast))
 
 
 def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
@@ -354,14 +359,11 @@ def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasur
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile
-    kernel = _kernels.navigate_run if runs == 1 else _kernels.navigate_runs
     if runs == 1:
-        args = tuple(a[0] if i in RUN_AXIS_ARGS else a for i, a in enumerate(args))
-        out_args = tuple(out[key][0] for key in OUTPUT_KEYS)
+        _kernels.navigate_run(*args.run(0), NavOutputs(*(field[0] for field in out)))
     else:
-        out_args = tuple(out[key] for key in OUTPUT_KEYS)
-    kernel(*args, *out_args)
-    return [_solution(pk, imu, gnss[r], {k: v[r] for k, v in out.items()})
+        _kernels.navigate_runs(*args, out)
+    return [_solution(pk, imu, gnss[r], NavOutputs(*(field[r] for field in out)))
             for r in range(runs)]
 
 

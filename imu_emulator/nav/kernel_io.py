@@ -1,0 +1,92 @@
+"""The navigation kernel's inputs and outputs as named records: namedtuples of arrays and
+scalars, which numba passes to and between njit functions as plain structs (no allocation,
+no lookup), so :func:`imu_emulator.nav._kernels.navigate_run` reads ``gps.z[j]`` and
+``model.n_imu`` instead of its 28th positional argument.
+
+Shapes are those of one run; :func:`~imu_emulator.nav._kernels.navigate_runs` takes the same
+records with a leading runs axis on the fields marked "per run". Array layouts (``s``,
+``aux``, the error state) are those of :mod:`imu_emulator.nav.layout`.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class FilterModel(NamedTuple):
+    """What the filter assumes, shared by every run."""
+
+    P0: np.ndarray  # (n, n) initial error covariance, n = n_imu + 1 (baro offset last)
+    q_diag: np.ndarray  # (n,) random-walk PSDs of the error states (zeros on r, v, psi)
+    arw2: np.ndarray  # (3,) gyro white-noise PSD, rad^2/s
+    vrw2: np.ndarray  # (3,) accel white-noise PSD, m^2/s^3
+    n_imu: int  # 15, 21 or 27 IMU error states
+    use_filter: bool  # False mechanizes only
+    cov_dt: float  # covariance propagation interval, s
+    nis_gate: float  # a GPS update whose NIS exceeds it is rejected (inf: none is)
+
+
+class Increments(NamedTuple):
+    """The raw IMU record."""
+
+    dt: np.ndarray  # (N,) interval lengths, s
+    dtheta: np.ndarray  # (N, 3) angle increments, rad; per run
+    dv: np.ndarray  # (N, 3) velocity increments, m/s; per run
+
+
+class GpsEpochs(NamedTuple):
+    """The fixes that reach the filter, fix j applied at the end of sample ``idx[j]``."""
+
+    idx: np.ndarray  # (k,) int64
+    tau: np.ndarray  # (k,) how long after the fix time that sample ends, s
+    z: np.ndarray  # (k, 6) lat, lon, alt, v_N, v_E, v_D; per run
+    r: np.ndarray  # (6,) measurement variances
+    lever_b: np.ndarray  # (3,) antenna lever arm, body axes, m
+
+
+class BaroEpochs(NamedTuple):
+    """The pressure-altitude readings, reading j applied at the end of sample ``idx[j]``."""
+
+    idx: np.ndarray  # (kb,) int64
+    tau: np.ndarray  # (kb,) s
+    z: np.ndarray  # (kb,) pressure altitude, m; per run
+    r: float  # variance, m^2
+
+
+class Schedule(NamedTuple):
+    """When the kernel writes its output, and the coast start's reset."""
+
+    out_idx: np.ndarray  # (m,) samples whose end is output
+    reset_idx: int  # sample at whose end the state is set to reset_state, -1 for none
+    reset_state: np.ndarray  # (10,) nominal state then (sensor-error estimates set to zero)
+
+
+class NavOutputs(NamedTuple):
+    """Buffers the kernel fills, one row per output (or per GPS epoch); all per run."""
+
+    state: np.ndarray  # (m, 10) nominal state
+    aux: np.ndarray  # (m, 19) sensor-error and baro-offset estimates
+    P: np.ndarray  # (m, n) diagonal of P
+    cov_r: np.ndarray  # (m, 3, 3) position block of P
+    gps_used: np.ndarray  # (m,) bool, a fix was applied since the previous output
+    innov: np.ndarray  # (k, 6) standardized GPS innovations (NaN: S not positive definite)
+    gps_applied: np.ndarray  # (k,) bool, the fix passed the innovation test and was applied
+
+
+class KernelInputs(NamedTuple):
+    """Everything :func:`~imu_emulator.nav._kernels.navigate_runs` reads, in its order."""
+
+    s0: np.ndarray  # (10,) initial nominal state; per run
+    aux0: np.ndarray  # (19,) initial sensor-error and baro-offset estimates; per run
+    model: FilterModel
+    imu: Increments
+    gps: GpsEpochs
+    baro: BaroEpochs
+    schedule: Schedule
+
+    def run(self, r: int) -> "KernelInputs":
+        """The inputs of run ``r`` of a batch (its per-run fields indexed)."""
+        return KernelInputs(self.s0[r], self.aux0[r], self.model,
+                            self.imu._replace(dtheta=self.imu.dtheta[r], dv=self.imu.dv[r]),
+                            self.gps._replace(z=self.gps.z[r]),
+                            self.baro._replace(z=self.baro.z[r]), self.schedule)
