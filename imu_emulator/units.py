@@ -10,9 +10,6 @@ M_TO_FT = 1.0 / FT_TO_M
 NM_TO_M = 1852.0  # international nautical mile, exact
 KT_TO_MPS = NM_TO_M / 3600.0
 MPS_TO_KT = 1.0 / KT_TO_MPS
-FPS_TO_MPS = FT_TO_M
-SLUG_TO_KG = 14.593902937206364
-LBF_TO_N = 4.4482216152605
 
 DEG_TO_RAD = math.pi / 180.0
 RAD_TO_DEG = 180.0 / math.pi
@@ -22,7 +19,6 @@ URAD_TO_RAD = 1e-6
 PPM_TO_RATIO = 1e-6
 
 DPH_TO_RPS = DEG_TO_RAD / 3600.0  # gyro bias: deg/h -> rad/s
-DPS_TO_RPS = DEG_TO_RAD
 DPSH_TO_RPSS = DEG_TO_RAD / 60.0  # ARW: deg/sqrt(h) -> rad/sqrt(s)
 DPHSH_TO_RPSSS = DPH_TO_RPS / 60.0  # rate random walk: deg/h/sqrt(h) -> rad/s/sqrt(s)
 MPSSH_TO_MPSSS = 1.0 / 60.0  # VRW: m/s/sqrt(h) -> m/s/sqrt(s)
@@ -33,4 +29,3 @@ UGSH_TO_MPS2SS = UG_TO_MPS2 / 60.0  # accel rate random walk: ug/sqrt(h) -> m/s^
 # Datasheet noise densities -> the scenario's random-walk units (1 h = 3600 s, sqrt = 60)
 DPS_RTHZ_TO_DEG_RTH = 60.0  # gyro: deg/s/sqrt(Hz) -> ARW deg/sqrt(h)
 UG_RTHZ_TO_MPS_RTH = UG_TO_MPS2 * 60.0  # accel: ug/sqrt(Hz) -> VRW m/s/sqrt(h)
-INHG_TO_PA = 3386.389

@@ -193,12 +193,6 @@ def fixed_piece(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return data, np.full(rows.shape[0], data.shape[1], np.int64)
 
 
-def const_piece(n: int, data: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """The same bytes in each of n rows, as a piece for :func:`ragged_concat`."""
-    row = np.frombuffer(data, np.uint8)
-    return np.broadcast_to(row, (n, row.size)), np.full(n, row.size, np.int64)
-
-
 def ragged_bytes(data: np.ndarray, lengths: np.ndarray) -> bytes:
     """The first ``lengths[k]`` bytes of each row of ``data``, concatenated."""
     return data[np.arange(data.shape[1]) < lengths[:, None]].tobytes()
