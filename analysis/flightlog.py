@@ -36,7 +36,7 @@ from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.record import ErrorTrack, IntegrityTrack, Log, StateTrack, load
 from imu_emulator.scenario_schema import Scenario
 
-GNSS_EVENTS = ("gps_withheld", "gps_restored")
+GPS_EVENTS = ("gps_withheld", "gps_restored")
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ def from_log(log: Log, path: Path | None = None) -> FlightLog:
         raise AnalysisError(f"{source}: no /nav/error rows (the run ended before navigating"
                             f"{': ' + errors[0] if errors else ''})")
     s = _scenario(log, source)
-    flight_events = tuple(e for e in log.events if e.message not in GNSS_EVENTS)
+    flight_events = tuple(e for e in log.events if e.message not in GPS_EVENTS)
     try:
         entry, exit_ = (event_time(flight_events, m) for m in ("hold_entry", "hold_exit"))
     except KeyError as exc:

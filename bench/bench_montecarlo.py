@@ -69,9 +69,9 @@ def _single_run_rates(shared) -> dict[str, float]:
     n = len(imu)
     rates = {}
     for key, use_filter in (("free_inertial", False), ("filter", True)):
-        navigate(imu, shared.gnss, shared.baro, shared.init, s.nav, shared.sigmas,
+        navigate(imu, shared.gps, shared.baro, shared.init, s.nav, shared.sigmas,
                  use_filter=use_filter)  # compile / load outside the timing
-        t, _ = _timed(lambda uf=use_filter: navigate(imu, shared.gnss, shared.baro, shared.init,
+        t, _ = _timed(lambda uf=use_filter: navigate(imu, shared.gps, shared.baro, shared.init,
                                                      s.nav, shared.sigmas, use_filter=uf))
         rates[key] = n / t
     mechanize(imu, shared.init)

@@ -34,7 +34,7 @@ import numpy as np
 
 from imu_emulator import scenario
 from imu_emulator.flight.session import fly
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuSamples, ideal_increments
 from imu_emulator.nav import (
     ImuErrorSigmas,

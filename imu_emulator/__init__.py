@@ -23,7 +23,7 @@ Carlo batch puts the run axis before it, ``(runs, n, 3)``.
 The pipeline (data flows one way, each arrow a frozen dataclass of numpy arrays)::
 
     scenario -> flight -> Truth -> imu -> ImuSamples -> nav -> NavSolution -> record
-                   \\-> FlightEvents -> gnss -> GnssFixes -/
+                   \\-> FlightEvents -> gps -> GpsFixes -/
 
 Reference: Farrell, Anoll, McConkey, "IMU Coast: Not a Silver Bullet", ION AM 1999.
 """

@@ -28,7 +28,7 @@ from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.session import fly
 from imu_emulator.flight.summary import flight_summary
 from imu_emulator.flight.truth import FlightEvent, Truth
-from imu_emulator.gnss import GnssFixes, first_outage_rows, known_outage_bounds, make_fixes
+from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, ImuErrorSigmas
@@ -58,7 +58,7 @@ class RunResult:
     mcap_path: Path
     flight: Flight | None = None
     imu: ImuSamples | None = None
-    gnss: GnssFixes | None = None
+    gps: GpsFixes | None = None
     nav: NavSolution | None = None
     nav_error: ErrorTrack | None = None
     integrity: IntegrityEpochs | None = None
@@ -153,7 +153,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     if flight.error is not None:
         result.error = flight.error
         return
-    result.gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    result.gps = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
     t = clock.lap("nav_s", t)
 
     model = ImuModel.from_config(s.imu)
@@ -166,14 +166,14 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     log.write_imu(imu, model)
     t = clock.lap("record_s", t)
 
-    gnss = result.gnss
+    gps = result.gps
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = assumed_sigmas(s)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    result.nav = nav = navigate(imu, gnss, baro, init, s.nav, sigmas, truth=flight.truth)
+    result.nav = nav = navigate(imu, gps, baro, init, s.nav, sigmas, truth=flight.truth)
     t = clock.lap("nav_s", t)
     stopping.check()
-    log.write_gps(gnss)
+    log.write_gps(gps)
     rows = [v for k, v in vars(nav).items() if not k.startswith("innovation")
             and isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.shape[:1] == (len(nav),)]
     bad = [t for t in (_first_non_finite_s(nav.time_s, rows),
@@ -210,8 +210,8 @@ def nav_summary(result: RunResult) -> dict:
     nav, err, hal_m = result.nav, result.nav_error, result.scenario.containment.hal_m
     if err is None or result.error is not None:  # no verdict on a run that did not end well
         return {"hal_m": hal_m}
-    out = {"hal_m": hal_m, "outages": result.gnss.outages.tolist()}
-    rows, end_row, window = first_outage_rows(nav.time_s, result.gnss)
+    out = {"hal_m": hal_m, "outages": result.gps.outages.tolist()}
+    rows, end_row, window = first_outage_rows(nav.time_s, result.gps)
     start, end, k_end = float(window[0]), float(window[1]), rows[end_row]
     horizontal = err.horizontal_m
     out.update({
@@ -242,7 +242,7 @@ def integrity_summary(result: RunResult) -> dict:
     epochs, c = result.integrity, result.scenario.containment
     if epochs is None or result.error is not None:  # as the nav block: no figures then
         return {}
-    _, _, window = first_outage_rows(epochs.time_s, result.gnss)
+    _, _, window = first_outage_rows(epochs.time_s, result.gps)
     coast = (epochs.time_s >= window[0]) & (epochs.time_s <= window[1])
     return {
         "integrity_risk": c.integrity_risk, "k_h": k_horizontal(c.integrity_risk),

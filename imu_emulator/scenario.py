@@ -255,7 +255,7 @@ def _check_outages(s: Scenario, source: str) -> None:
         if None not in ranks:
             start, end = ranks
         elif isinstance(window.start, str) or isinstance(window.end, str):
-            continue  # a time against an event: placed by the flight (gnss.resolve_outages)
+            continue  # a time against an event: placed by the flight (gps.resolve_outages)
         if end <= start:
             raise ScenarioError(f"{source}: {key}: end = {window.end!r} must come after "
                                 f"start = {window.start!r}")

@@ -54,13 +54,13 @@ def test_flown_airspeed_outages_segments_and_misalignments(short_run):
     result, flog = short_run
     assert flog.tas_mps == pytest.approx(flight_summary(result.flight)["tas_mps_mean_in_hold"],
                                          rel=TAS_REL_TOL)
-    np.testing.assert_allclose(flog.outages_s, result.gnss.outages, rtol=0, atol=EVENT_TOL_S)
+    np.testing.assert_allclose(flog.outages_s, result.gps.outages, rtol=0, atol=EVENT_TOL_S)
     want = hold_segments(result.flight.events, float(result.flight.truth.time_s[-1]))
     assert [(s.number, s.kind) for s in flog.segments] == [(s.number, s.kind) for s in want]
     np.testing.assert_allclose([(s.start_s, s.end_s) for s in flog.segments],
                                [(s.start_s, s.end_s) for s in want], rtol=0, atol=EVENT_TOL_S)
     assert (flog.f1, flog.f2) == (F1, F2)
-    assert flog.coast_s == pytest.approx(tuple(result.gnss.outages[0]), abs=EVENT_TOL_S)
+    assert flog.coast_s == pytest.approx(tuple(result.gps.outages[0]), abs=EVENT_TOL_S)
 
 
 def test_errors_are_the_records_nav_error(short_run):

@@ -12,7 +12,7 @@ import pytest
 from scipy.stats import binomtest
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.navigator import initial_state, navigate
 from imu_emulator.record import load
@@ -53,11 +53,11 @@ def stepped(tmp_path_factory):
 def renavigate(result, s):
     """The run's IMU record navigated against fixes made with ``s.gps`` (same noise draw)."""
     truth = result.flight.truth
-    gnss = make_fixes(truth, result.flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    gps = make_fixes(truth, result.flight.events, s.gps, stage_rng(s.seed, "gps"))
     baro = make_baro(truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = assumed_sigmas(s)
     init = initial_state(truth, result.imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    return navigate(result.imu, gnss, baro, init, s.nav, sigmas, truth=truth)
+    return navigate(result.imu, gps, baro, init, s.nav, sigmas, truth=truth)
 
 
 @pytest.mark.parametrize("probability", [0.05, 0.01])

@@ -65,14 +65,14 @@ def entry(request, tmp_path_factory):
     sigmas = assumed_sigmas(s27)
     init = initial_state(result.flight.truth, result.imu, baro, nav27, sigmas,
                          stage_rng(s.seed, "nav_init"))
-    sol27 = navigate(result.imu, result.gnss, baro, init, nav27, sigmas,
+    sol27 = navigate(result.imu, result.gps, baro, init, nav27, sigmas,
                      truth=result.flight.truth)
     return result, sol27
 
 
 def _before_withheld(result, sol):
     """(error (3,) N/E/D m, sigma (3,)) on the last nav row before GPS is withheld."""
-    t0 = float(result.gnss.outages[0][0])
+    t0 = float(result.gps.outages[0][0])
     k = int(np.searchsorted(sol.time_s, t0 - 1e-6)) - 1
     e = navigation_errors(sol.lat_rad[[k]], sol.lon_rad[[k]], sol.alt_m[[k]], sol.v_n[[k]],
                           sol.q_nb[[k]], result.flight.truth, sol.time_s[[k]])[0]
@@ -134,7 +134,7 @@ def test_the_15_state_filter_misleads_and_the_27_state_bounds_the_error(entry):
     epochs = integrity_epochs(sol27.time_s, sol27.cov_r_n, np.hypot(e[:, 0], e[:, 1]),
                               e[:, 2], integrity_risk=c.integrity_risk, hal_m=c.hal_m,
                               val_m=c.val_m)
-    t0, t1 = result.gnss.outages[0]
+    t0, t1 = result.gps.outages[0]
     inside = (epochs.time_s >= t0) & (epochs.time_s <= t1)
     print(f"15 states: {coast['coast_mi_epochs']} MI of {coast['coast_epochs']} coast epochs, "
           f"max HPE / HPL {coast['max_hpe_m_in_coast']:.1f} / "

@@ -12,7 +12,7 @@ from scipy import integrate
 from imu_emulator import scenario as scenario_io
 from imu_emulator import scenario_schema
 from imu_emulator.flight.session import fly
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import monte_carlo, population_from_config, prepare, report
 from imu_emulator.montecarlo.engine import (
@@ -59,17 +59,17 @@ def single_run(s, flight, gyro_misalignment, accel_bias_ug, run, use_filter, fil
     model = ImuModel.from_config(imu_cfg)
     imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model,
                   run_seed(stage_seed(s.seed, "imu"), run))
-    gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    gps = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(filter_imu)).with_floor(
         NAVIGATION_GRADE_FLOOR)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    nav = navigate(imu, gnss, baro, init, s.nav, sigmas, use_filter=use_filter,
+    nav = navigate(imu, gps, baro, init, s.nav, sigmas, use_filter=use_filter,
                    truth=flight.truth)
     hold = flight.hold
     error = nav_error(nav, flight.truth, fix_lat_rad=hold.fix_lat_rad,
                       fix_lon_rad=hold.fix_lon_rad, inbound_course_rad=hold.inbound_course_rad)
-    return nav_summary(RunResult(s, Path("unused.mcap"), flight, imu, gnss, nav, error))
+    return nav_summary(RunResult(s, Path("unused.mcap"), flight, imu, gps, nav, error))
 
 
 @pytest.mark.parametrize("navigator", ["free_inertial", "filter"])
@@ -213,7 +213,7 @@ def test_kernel_summary_is_the_numpy_summary(flight, preset):
     runs = np.array([0, 3, 4])
     values = population.draw(runs)
     models = run_models(s.imu, values, len(runs))
-    navs = navigate_batch(batch_imu(shared, runs, models), [shared.gnss], [shared.baro],
+    navs = navigate_batch(batch_imu(shared, runs, models), [shared.gps], [shared.baro],
                           [shared.init], s.nav, shared.sigmas, use_filter=False)
     ref = summarize(shared, runs, navs, values)
     got = navigate_and_summarize(shared, runs, models, values)

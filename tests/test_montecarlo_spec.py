@@ -11,7 +11,7 @@ import pytest
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.flight.session import fly
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.spec import (
@@ -50,15 +50,15 @@ def horizontal_track(s, flight, misalignment: np.ndarray) -> np.ndarray:
         s.imu.gyro, misalignment=misalignment.tolist()))
     model = ImuModel.from_config(imu_cfg)
     imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model, 0)
-    gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    gps = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = ImuErrorSigmas.from_model(model)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    nav = navigate(imu, gnss, baro, init, s.nav, sigmas, use_filter=False)
+    nav = navigate(imu, gps, baro, init, s.nav, sigmas, use_filter=False)
     hold = flight.hold
     err = nav_error(nav, flight.truth, fix_lat_rad=hold.fix_lat_rad,
                     fix_lon_rad=hold.fix_lon_rad, inbound_course_rad=hold.inbound_course_rad)
-    start, end = gnss.outages[0]
+    start, end = gps.outages[0]
     inside = (nav.time_s >= start) & (nav.time_s <= end)
     return np.column_stack([err.north_m, err.east_m])[inside]
 

@@ -17,7 +17,7 @@ from scipy.stats import chi2
 from test_nav_filter import Tactical
 from test_nav_trajectories import fly, racetrack
 
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.nav import initial_state, make_baro, navigate_batch
 from imu_emulator.nav.baro import OFFSET_RW_M_PER_SQRT_S
 from imu_emulator.record.nav_error import navigation_errors

@@ -18,7 +18,7 @@ from test_nav_trajectories import (
 
 from imu_emulator import earth, rotations
 from imu_emulator.errors import ScenarioError
-from imu_emulator.gnss import GnssFixes, make_fixes
+from imu_emulator.gps import GpsFixes, make_fixes
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate, navigate_batch
 from imu_emulator.record.nav_error import navigation_errors
@@ -148,7 +148,7 @@ def test_free_inertial_tilt_oscillates_at_the_schuler_period():
     flight = flight_from(stationary(), duration_s, imu_hz=10.0, truth_hz=1.0)
     rng = np.random.default_rng(3)
     readings = make_baro(flight.truth, BaroConfig(rate_hz=1.0, noise_sigma_m=0.5), rng)
-    no_fixes = GnssFixes(*(np.zeros(0) for _ in range(4)), np.zeros((0, 3)), np.full(3, 2.0),
+    no_fixes = GpsFixes(*(np.zeros(0) for _ in range(4)), np.zeros((0, 3)), np.full(3, 2.0),
                          np.full(3, 0.05), np.zeros(3), np.zeros((0, 2)))
     config = NavConfig(output_hz=1.0)
     init = initial_state(flight.truth, flight.imu, readings, config, PERFECT)

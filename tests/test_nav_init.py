@@ -9,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 from test_nav_trajectories import fly, racetrack
 
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel
 from imu_emulator.nav import (
     ImuErrorSigmas,

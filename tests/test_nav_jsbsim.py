@@ -11,7 +11,7 @@ import pytest
 
 from imu_emulator import scenario
 from imu_emulator.flight.session import fly
-from imu_emulator.gnss import make_fixes
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
 from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate
 from imu_emulator.record.nav_error import navigation_errors

@@ -9,7 +9,7 @@ force from f_n = dv_n/dt - g_n + (2 w_ie_n + w_en_n) x v_n (Groves 2013 eq. 5.53
 backwards). The increments are the integrals of w_ib_b and f_b over each interval by 6-point
 Gauss-Legendre quadrature, as ImuSamples defines them.
 
-Other nav and gnss tests import the builders from here.
+Other nav and gps tests import the builders from here.
 """
 
 from dataclasses import dataclass

@@ -155,9 +155,9 @@ def test_turn_then_straight_within_15_percent_of_3600_f_g_m2_at_ten_minutes(tmp_
     flight = result.flight
     turn_start = event_time(flight.events, "segment:1:turn")
     turn_end = event_time(flight.events, "segment:2:straight")
-    assert result.gnss.outages[0][0] == pytest.approx(turn_start)
+    assert result.gps.outages[0][0] == pytest.approx(turn_start)
     at_s = turn_end + 60.0 * STRAIGHT_MIN
-    assert at_s <= result.gnss.outages[0][1]
+    assert at_s <= result.gps.outages[0][1]
     hold = flight.hold
     err = nav_error(result.nav, flight.truth, fix_lat_rad=hold.fix_lat_rad,
                     fix_lon_rad=hold.fix_lon_rad, inbound_course_rad=hold.inbound_course_rad)

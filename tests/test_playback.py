@@ -26,7 +26,7 @@ from analysis import farrell1999
 from imu_emulator import earth, playback
 from imu_emulator.errors import ImuEmulatorError, LogError
 from imu_emulator.flight.truth import FlightEvent, Truth
-from imu_emulator.gnss import GnssFixes
+from imu_emulator.gps import GpsFixes
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.playback.screenshot import free_ports
 from imu_emulator.record import synthetic
@@ -131,7 +131,7 @@ def write_racetrack_log(path, *, cycles: int = 5, extra_events: tuple = ()) -> R
         sigma_extra=np.zeros((n, 0)), extra_names=(), gps_used=(np.arange(n) % 10 == 0) & ~coast,
         innovation_time_s=t[::10], innovation_std=np.zeros((len(t[::10]), 6)))
     gps_rows = np.flatnonzero((np.arange(n) % 10 == 0) & ((t < entry) | (t > exit_)))
-    gps = GnssFixes(time_s=t[gps_rows], lat_rad=lat[gps_rows], lon_rad=lon[gps_rows],
+    gps = GpsFixes(time_s=t[gps_rows], lat_rad=lat[gps_rows], lon_rad=lon[gps_rows],
                     alt_m=np.full(len(gps_rows), alt), v_n=v_n[gps_rows],
                     sigma_r_n=np.array([2.0, 2.0, 3.0]), sigma_v_n=np.full(3, 0.05),
                     lever_arm_b=np.zeros(3), outages=np.array([[entry, exit_]]))

@@ -36,7 +36,7 @@ import numpy as np
 from imu_emulator.earth import C_en, geodetic_to_ecef, stack3
 from imu_emulator.errors import FlightError
 from imu_emulator.flight.flown import Flight
-from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
+from imu_emulator.gps import GpsFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import _kernels
 from imu_emulator.montecarlo.population import Population, rms_imu_config, run_models
@@ -72,7 +72,7 @@ class Shared:
     ----------
     scenario : the validated scenario.
     ideal : perfect increments, (n, 3).
-    gnss, baro, init : the scenario's fixes, baro readings and initial state (every run).
+    gps, baro, init : the scenario's fixes, baro readings and initial state (every run).
     sigmas : the filter's IMU assumptions: the scenario's IMU with each populated term at its
         population RMS.
     noise_model : the scenario's IMU model with its deterministic terms zeroed (its random
@@ -90,7 +90,7 @@ class Shared:
 
     scenario: Scenario
     ideal: ImuSamples
-    gnss: GnssFixes
+    gps: GpsFixes
     baro: BaroMeasurements
     init: NavState
     sigmas: ImuErrorSigmas
@@ -149,28 +149,28 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
     if use_filter is None:
         use_filter = s.montecarlo.navigator == "filter"
     ideal = ideal_increments(truth, s.imu.rate_hz)
-    gnss = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    gps = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
     baro = make_baro(truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(rms_imu_config(
         s.imu, population))).with_floor(NAVIGATION_GRADE_FLOOR)
     init = initial_state(truth, ideal, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     t0 = float(ideal.time_s[0] - ideal.dt_s[0])
     out_time_s = ideal.time_s[output_indices(ideal.time_s, s.nav.output_hz, t0)]
-    rows, end_row, window = first_outage_rows(out_time_s, gnss)
+    rows, end_row, window = first_outage_rows(out_time_s, gps)
     check_covered(truth, out_time_s[rows])
     lat, lon, alt = truth.at(out_time_s[rows])[:3]
-    return Shared(scenario=s, ideal=ideal, gnss=gnss, baro=baro, init=init, sigmas=sigmas,
+    return Shared(scenario=s, ideal=ideal, gps=gps, baro=baro, init=init, sigmas=sigmas,
                   noise_model=_noise_only(ImuModel.from_config(s.imu)),
                   imu_seed=stage_seed(s.seed, "imu"), use_filter=bool(use_filter),
                   out_time_s=out_time_s, rows=rows, end_row=end_row, window_s=window,
                   truth_r_e=stack3(geodetic_to_ecef(lat, lon, alt)), C_en_rows=C_en(lat, lon),
-                  coast=coast_reset(ideal, gnss, s.nav, truth))
+                  coast=coast_reset(ideal, gps, s.nav, truth))
 
 
 def runs_per_batch(shared: Shared, memory_mb: float) -> int:
     """Runs whose IMU samples fit in ``memory_mb`` (the navigator's output rows are per
     thread, not per run: :func:`navigate_and_summarize`)."""
-    per_run = BYTES_PER_DOUBLE * (6 * shared.samples + 6 * len(shared.gnss.time_s)
+    per_run = BYTES_PER_DOUBLE * (6 * shared.samples + 6 * len(shared.gps.time_s)
                                   + shared.rows.size * 6)
     return max(1, int(memory_mb * 1e6 // per_run))
 
@@ -269,7 +269,7 @@ def navigate_and_summarize(shared: Shared, runs: np.ndarray, models: list[ImuMod
         imu = ImuSamples(ideal.time_s, ideal.dt_s, ideal.dtheta_b[None], ideal.dv_b[None])
     else:
         imu, units = batch_imu(shared, runs, models, out), None
-    args = batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
+    args = batch_kernel_inputs(imu, [shared.gps], [shared.baro], [shared.init],
                                shared.scenario.nav, shared.sigmas, use_filter=shared.use_filter,
                                coast=shared.coast)
     if not np.array_equal(imu.time_s[args.schedule.out_idx], shared.out_time_s):

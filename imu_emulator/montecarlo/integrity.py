@@ -64,7 +64,7 @@ def integrity_monte_carlo(shared: Shared, flight: Flight, population: Population
         ids = np.arange(start, min(start + batch, runs))
         values = population.draw(ids)
         imu = batch_imu(shared, ids, run_models(s.imu, values, len(ids)))
-        navs = navigate_batch(imu, [shared.gnss], [shared.baro], [shared.init], s.nav,
+        navs = navigate_batch(imu, [shared.gps], [shared.baro], [shared.init], s.nav,
                               shared.sigmas, use_filter=True, truth=flight.truth)
         north, east = outage_north_east(shared, navs)
         cov = np.stack([nav.cov_r_n[shared.rows] for nav in navs])  # (B, w, 3, 3)

@@ -121,7 +121,7 @@ def outage_errors(shared: Shared, values: dict[str, np.ndarray], count: int,
         chunk = {k: v[part] for k, v in values.items()}
         models = run_models(s.scenario.imu, chunk, len(runs[part]))
         imu = batch_imu(s, runs[part], models)
-        navs = navigate_batch(imu, [s.gnss], [s.baro], [s.init], s.scenario.nav, s.sigmas,
+        navs = navigate_batch(imu, [s.gps], [s.baro], [s.init], s.scenario.nav, s.sigmas,
                               use_filter=s.use_filter)
         out.append(np.stack(outage_north_east(s, navs), axis=2))
     return np.concatenate(out)

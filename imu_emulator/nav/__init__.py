@@ -4,10 +4,10 @@ and a barometric altimeter.
 
 Interfaces
 ----------
-- :func:`navigate` (imu, gnss, baro, init, config, sigmas) -> :class:`NavSolution`: one IMU
+- :func:`navigate` (imu, gps, baro, init, config, sigmas) -> :class:`NavSolution`: one IMU
   record; output at ``nav.output_hz`` on IMU sample times. ``use_filter=False`` mechanizes
   free-inertial.
-- :func:`navigate_batch` (imu (runs, n, 3), [gnss], [baro], [init], config, sigmas) -> list of
+- :func:`navigate_batch` (imu (runs, n, 3), [gps], [baro], [init], config, sigmas) -> list of
   NavSolution: many realizations over one flight in parallel (numba ``prange`` over runs;
   the per-run kernel :func:`imu_emulator.nav._kernels.navigate_run` allocates nothing inside
   its sample loop).

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from imu_emulator.flight.truth import Truth
-from imu_emulator.gnss import fix_times
+from imu_emulator.gps import fix_times
 from imu_emulator.scenario_schema import BaroConfig
 
 # ~1 m of offset drift over 20 min: pressure-vs-geodetic offsets move with the weather over

@@ -14,7 +14,7 @@ from scipy.stats import chi2
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import Truth
-from imu_emulator.gnss import GnssFixes
+from imu_emulator.gps import GpsFixes
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.nav import _kernels
 from imu_emulator.nav import _strapdown_kernels as sk
@@ -190,40 +190,40 @@ class _Packed:
     reset_state: np.ndarray
 
 
-def coast_reset(imu: ImuSamples, gnss: GnssFixes, config: NavConfig, truth: Truth | None
+def coast_reset(imu: ImuSamples, gps: GpsFixes, config: NavConfig, truth: Truth | None
                 ) -> tuple[int, np.ndarray]:
     """(sample, nominal state) of ``nav.coast_start = "truth"``: the first IMU sample ending
     at or after the first outage's start and the true state there; (-1, zeros) for
     ``"filter"`` or a flight without an outage."""
     t0 = float(imu.time_s[0] - imu.dt_s[0])
-    if config.coast_start != "truth" or len(gnss.outages) == 0:
+    if config.coast_start != "truth" or len(gps.outages) == 0:
         return -1, np.zeros(NOMINAL_SIZE)
     if truth is None:
         raise ValueError("nav.coast_start = 'truth' needs the truth")
-    _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gnss.outages)[:1, 0], t0)
+    _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gps.outages)[:1, 0], t0)
     if idx.size == 0:
         return -1, np.zeros(NOMINAL_SIZE)
     return int(idx[0]), state_from_truth(truth, float(imu.time_s[idx[0]])).nominal()
 
 
-def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavConfig,
+def _pack(imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements, config: NavConfig,
           sigmas: ImuErrorSigmas, truth: Truth | None) -> _Packed:
     n_imu = config.filter.states
     if n_imu not in IMU_STATE_COUNTS:
         raise ScenarioError(f"nav.filter.states = {n_imu}: must be one of 15, 21, 27")
     t0 = float(imu.time_s[0] - imu.dt_s[0])
     q_diag, arw2, vrw2 = process_noise(n_imu, sigmas)
-    gps_keep, gps_idx, gps_tau = _epoch_indices(imu.time_s, gnss.time_s, t0)
+    gps_keep, gps_idx, gps_tau = _epoch_indices(imu.time_s, gps.time_s, t0)
     after_calibration = np.arange(baro.time_s.size) > _calibration_reading(baro, t0)
     baro_keep, baro_idx, baro_tau = _epoch_indices(imu.time_s, np.where(
         after_calibration, baro.time_s, -np.inf), t0)
-    gps_r = np.maximum(np.concatenate([gnss.sigma_r_n, gnss.sigma_v_n])**2, R_FLOOR_M2)
-    reset_idx, reset_state = coast_reset(imu, gnss, config, truth)
+    gps_r = np.maximum(np.concatenate([gps.sigma_r_n, gps.sigma_v_n])**2, R_FLOOR_M2)
+    reset_idx, reset_state = coast_reset(imu, gps, config, truth)
     return _Packed(n_imu=n_imu,
                    P0=initial_covariance(config.filter, sigmas, baro.sigma_m),
                    q_diag=q_diag, arw2=arw2, vrw2=vrw2, gps_keep=gps_keep, gps_idx=gps_idx,
                    gps_tau=gps_tau, gps_r=gps_r,
-                   lever_b=np.asarray(gnss.lever_arm_b, dtype=float), baro_keep=baro_keep,
+                   lever_b=np.asarray(gps.lever_arm_b, dtype=float), baro_keep=baro_keep,
                    baro_idx=baro_idx, baro_tau=baro_tau,
                    baro_r=max(baro.sigma_m**2, R_FLOOR_M2),
                    cov_dt=1.0 / config.filter.covariance_rate_hz,
@@ -232,11 +232,11 @@ def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavC
                    reset_idx=reset_idx, reset_state=reset_state)
 
 
-def _gps_z(gnss: GnssFixes, keep: np.ndarray) -> np.ndarray:
-    return np.column_stack([gnss.lat_rad, gnss.lon_rad, gnss.alt_m, gnss.v_n])[keep]
+def _gps_z(gps: GpsFixes, keep: np.ndarray) -> np.ndarray:
+    return np.column_stack([gps.lat_rad, gps.lon_rad, gps.alt_m, gps.v_n])[keep]
 
 
-def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: NavOutputs) -> NavSolution:
+def _solution(pk: _Packed, imu: ImuSamples, gps: GpsFixes, out: NavOutputs) -> NavSolution:
     n_imu = pk.n_imu
     state, aux = out.state, out.aux
     sigma = np.sqrt(np.maximum(out.P, 0.0))
@@ -247,7 +247,7 @@ def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: NavOutputs) ->
         sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, AUX_BA:AUX_BA + 3],
         sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, AUX_SG:n_imu - NAV],
         sigma_extra=sigma[:, SG:n_imu], extra_names=extra_names(n_imu),
-        gps_used=out.gps_used, innovation_time_s=gnss.time_s[pk.gps_keep],
+        gps_used=out.gps_used, innovation_time_s=gps.time_s[pk.gps_keep],
         innovation_std=out.innov, gps_applied=out.gps_applied, cov_r_n=out.cov_r,
         baro_offset_m=aux[:, AUX_BARO],
         sigma_baro_offset_m=sigma[:, n_imu])
@@ -270,7 +270,7 @@ def _check_imu(imu: ImuSamples, batch: bool) -> None:
         raise ValueError("ImuSamples.dt_s must be positive")
 
 
-def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: NavState,
+def navigate(imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements, init: NavState,
              config: NavConfig, sigmas: ImuErrorSigmas, *, use_filter: bool = True,
              truth: Truth | None = None) -> NavSolution:
     """Navigate one IMU record.
@@ -278,7 +278,7 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     Parameters
     ----------
     imu : one realization, (n, 3) increments, sample k covering [t_k - dt_k, t_k].
-    gnss : the fixes that reach the filter (withheld epochs absent).
+    gps : the fixes that reach the filter (withheld epochs absent).
     baro : pressure-altitude readings.
     init : the initial estimate at ``imu.time_s[0] - imu.dt_s[0]`` (:func:`initial_state`).
     config : ``scenario.nav``.
@@ -293,15 +293,15 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     """
     _check_imu(imu, batch=False)
     return navigate_batch(ImuSamples(imu.time_s, imu.dt_s, imu.dtheta_b[None], imu.dv_b[None]),
-                          [gnss], [baro], [init], config, sigmas, use_filter=use_filter,
+                          [gps], [baro], [init], config, sigmas, use_filter=use_filter,
                           truth=truth)[0]
 
 
-def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def _batch_inputs(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                   init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas,
                   use_filter: bool, truth: Truth | None
-                  ) -> tuple[_Packed, list[GnssFixes], KernelInputs]:
-    """(packed, gnss per run, the kernel's inputs) of a batch."""
+                  ) -> tuple[_Packed, list[GpsFixes], KernelInputs]:
+    """(packed, gps per run, the kernel's inputs) of a batch."""
     _check_imu(imu, batch=True)
     runs = imu.dtheta_b.shape[0]
 
@@ -310,13 +310,13 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
             raise ValueError(f"{name}: {len(items)} entries for {runs} runs")
         return items * runs if len(items) == 1 else items
 
-    gnss, baro, init = per_run(gnss, "gnss"), per_run(baro, "baro"), per_run(init, "init")
-    for g, b in zip(gnss, baro, strict=True):
-        if not (np.array_equal(g.time_s, gnss[0].time_s)
+    gps, baro, init = per_run(gps, "gps"), per_run(baro, "baro"), per_run(init, "init")
+    for g, b in zip(gps, baro, strict=True):
+        if not (np.array_equal(g.time_s, gps[0].time_s)
                 and np.array_equal(b.time_s, baro[0].time_s)):
             raise ValueError("navigate_batch: every run needs the same GPS and baro epochs")
-    pk = _pack(imu, gnss[0], baro[0], config, sigmas, truth)
-    gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gnss]).reshape(
+    pk = _pack(imu, gps[0], baro[0], config, sigmas, truth)
+    gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gps]).reshape(
         runs, -1, 6))
     baro_z = np.ascontiguousarray(np.stack([b.pressure_altitude_m[pk.baro_keep] for b in baro]))
     args = KernelInputs(
@@ -329,10 +329,10 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
         gps=GpsEpochs(pk.gps_idx, pk.gps_tau, gps_z, pk.gps_r, pk.lever_b),
         baro=BaroEpochs(pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r),
         schedule=Schedule(pk.out_idx, pk.reset_idx, pk.reset_state))
-    return pk, gnss, args
+    return pk, gps, args
 
 
-def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def batch_kernel_inputs(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                         init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                         use_filter: bool = True,
                         coast: tuple[int, np.ndarray] = (-1, np.zeros(NOMINAL_SIZE))
@@ -340,22 +340,22 @@ def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroM
     """The inputs of :func:`._kernels.navigate_runs`, for callers that reduce each run's
     output in their own kernel; as :func:`navigate_batch`, with the coast start's (sample,
     state) of :func:`coast_reset` given instead of the truth."""
-    args = _batch_inputs(imu, gnss, baro, init, dataclasses.replace(config, coast_start="filter"),
+    args = _batch_inputs(imu, gps, baro, init, dataclasses.replace(config, coast_start="filter"),
                          sigmas, use_filter, None)[2]
     return args._replace(schedule=Schedule(args.schedule.out_idx, *coast))
 
 
-def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def navigate_batch(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                    init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                    use_filter: bool = True, truth: Truth | None = None) -> list[NavSolution]:
     """Navigate a batch of realizations over one flight, in parallel (numba ``prange``).
 
-    ``imu`` holds (runs, n, 3) increments; ``gnss``, ``baro`` and ``init`` one entry per run
+    ``imu`` holds (runs, n, 3) increments; ``gps``, ``baro`` and ``init`` one entry per run
     (a single entry is shared by every run). GPS and baro epochs must be the same in every
     run (their values may differ). ``truth`` as :func:`navigate`. Returns one NavSolution per
     run.
     """
-    pk, gnss, args = _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter, truth)
+    pk, gps, args = _batch_inputs(imu, gps, baro, init, config, sigmas, use_filter, truth)
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile
@@ -363,7 +363,7 @@ def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasur
         _kernels.navigate_run(*args.run(0), NavOutputs(*(field[0] for field in out)))
     else:
         _kernels.navigate_runs(*args, out)
-    return [_solution(pk, imu, gnss[r], NavOutputs(*(field[r] for field in out)))
+    return [_solution(pk, imu, gps[r], NavOutputs(*(field[r] for field in out)))
             for r in range(runs)]
 
 

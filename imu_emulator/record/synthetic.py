@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..flight.truth import FlightEvent, Truth
-from ..gnss import GnssFixes
+from ..gps import GpsFixes
 from ..imu.samples import ImuSamples
 from ..nav.integrity import IntegrityEpochs, integrity_epochs
 from ..nav.solution import NavSolution
@@ -59,7 +59,7 @@ def imu(duration_s: float, rng: np.random.Generator, *, rate_hz: float = 100.0) 
 
 
 def gps(truth_rows: Truth, rng: np.random.Generator, *, outage: tuple[float, float]
-        ) -> GnssFixes:
+        ) -> GpsFixes:
     """1 Hz noisy fixes of the truth, absent within the ``outage`` window."""
     step = round(1.0 / truth_rows.dt_s)
     rows = np.arange(0, len(truth_rows), step)
@@ -67,7 +67,7 @@ def gps(truth_rows: Truth, rng: np.random.Generator, *, outage: tuple[float, flo
     kept = rows[(t < outage[0]) | (t > outage[1])]
     sigma = np.array([2.0, 2.0, 3.0])
     noise = rng.standard_normal((len(kept), 3)) * sigma
-    return GnssFixes(time_s=truth_rows.time_s[kept],
+    return GpsFixes(time_s=truth_rows.time_s[kept],
                      lat_rad=truth_rows.lat_rad[kept] + noise[:, 0] / _M_PER_RAD,
                      lon_rad=truth_rows.lon_rad[kept] + noise[:, 1] / _M_PER_RAD,
                      alt_m=truth_rows.alt_m[kept] - noise[:, 2],
@@ -121,7 +121,7 @@ class Flight:
 
     truth: Truth
     imu: ImuSamples
-    gps: GnssFixes
+    gps: GpsFixes
     nav: NavSolution
     events: tuple[FlightEvent, ...]
     truth_hz: float = 10.0

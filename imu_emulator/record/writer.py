@@ -43,7 +43,7 @@ from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
 from ..errors import LogError, LogWriteError
 from ..flight.truth import FlightEvent, Truth
-from ..gnss import GnssFixes
+from ..gps import GpsFixes
 from ..imu.model import ImuModel
 from ..imu.samples import ImuSamples
 from ..local_frame import LocalFrame, pose_enu_flu
@@ -250,7 +250,7 @@ class LogWriter:
             self._fixed("/tf_static", wire.FixedLayout([
                 wire.const("_tf", ros.static_transforms(self._epoch_ns))]), {}, np.zeros(1))
 
-    def write_gps(self, gps: GnssFixes) -> None:
+    def write_gps(self, gps: GpsFixes) -> None:
         """``/gps/fix`` for the fixes that reach the filter (the outage events go with the
         flight's, :meth:`write_events`)."""
         t = np.asarray(gps.time_s, np.float64)

@@ -11,7 +11,7 @@ from test_nav_trajectories import fly, racetrack
 from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent
-from imu_emulator.gnss import make_fixes, resolve_outages
+from imu_emulator.gps import make_fixes, resolve_outages
 from imu_emulator.rotations import quat_to_dcm_stack
 from imu_emulator.scenario import from_dict
 from imu_emulator.scenario_schema import GpsConfig, OutageWindow
@@ -165,7 +165,7 @@ def test_truth_at_matches_interpolation_over_all_rows(flight):
 
 
 def test_gps_fault_offsets_are_a_step_and_a_ramp_toward_the_bearing():
-    from imu_emulator.gnss import fault_offset_n
+    from imu_emulator.gps import fault_offset_n
     from imu_emulator.scenario_schema import GpsFaultConfig
 
     t = np.arange(0.0, 10.0, 1.0)

@@ -24,7 +24,7 @@ from imu_emulator.units import DEG_TO_RAD
 
 
 @dataclass(frozen=True)
-class GnssFixes:
+class GpsFixes:
     """Fixes that reach the filter (withheld epochs are absent).
 
     Attributes
@@ -170,15 +170,15 @@ def fix_times(truth: Truth, rate_hz: float) -> np.ndarray:
     return np.arange(first, last + 1.0) / rate_hz
 
 
-def first_outage_rows(time_s: np.ndarray, gnss: GnssFixes
+def first_outage_rows(time_s: np.ndarray, gps: GpsFixes
                       ) -> tuple[np.ndarray, int, np.ndarray]:
     """The coast a run is judged on: the rows of ``time_s`` (navigation output times) inside
     the first GPS outage (the whole record if GPS is never withheld), the position in those
     rows of the last one at or before the outage end, and the (2,) window [start, end], s."""
-    if len(gnss.outages) == 0:
+    if len(gps.outages) == 0:
         start, end = float(time_s[0]), float(time_s[-1])
     else:
-        start, end = (float(x) for x in gnss.outages[0])
+        start, end = (float(x) for x in gps.outages[0])
     rows = np.flatnonzero((time_s >= start) & (time_s <= end))
     if rows.size == 0:
         raise ScenarioError(f"gps.outage: the window [{start:.1f}, {end:.1f}] s holds no "
@@ -188,7 +188,7 @@ def first_outage_rows(time_s: np.ndarray, gnss: GnssFixes
 
 
 def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
-               rng: np.random.Generator) -> GnssFixes:
+               rng: np.random.Generator) -> GpsFixes:
     """GPS fixes of the antenna at ``gps.rate_hz`` with white noise, outside the outages.
 
     Parameters
@@ -196,11 +196,11 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
     truth : the flown truth (IMU at the centre of gravity).
     events : flight events the outage windows refer to.
     config : ``scenario.gps``.
-    rng : the GNSS stage's generator; noise for all epochs is drawn in one call.
+    rng : the GPS stage's generator; noise for all epochs is drawn in one call.
 
     Returns
     -------
-    GnssFixes
+    GpsFixes
         Only the epochs outside every outage window.
     """
     outages = resolve_outages(events, config.outage)
@@ -217,6 +217,6 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
                                     + fault_offset_n(t, config.fault))
     v_n = v_n + noise[:, 3:] * sigma_v_n
     keep = ~withheld(t, outages)
-    return GnssFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],
+    return GpsFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],
                      v_n=v_n[keep], sigma_r_n=sigma_r_n, sigma_v_n=sigma_v_n,
                      lever_arm_b=lever_arm_b, outages=outages)
