@@ -152,7 +152,7 @@ def _resolve_preset(raw: dict, source: str) -> dict:
     assumed = nav.get("assumed_imu", {}) if isinstance(nav, dict) else None
     if isinstance(assumed, dict):
         belief = assumed.get("preset", "datasheet")
-        known = isinstance(belief, str) and belief in PRESETS  # others: refused by its spec
+        known = isinstance(belief, str) and belief in PRESETS  # others: refused by its key rules
         base = DATASHEETS[name] if belief == "datasheet" else PRESETS[belief] if known else {}
         merged["nav"] = {**nav, "assumed_imu": _deep_merge(base, assumed)}
     return merged

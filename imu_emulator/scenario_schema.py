@@ -1,5 +1,5 @@
 """The scenario schema: every key of a scenario file, its type, default, allowed range and
-meaning, declared once as a field of a frozen dataclass (:func:`spec`), and the rules that need
+meaning, declared once as a field of a frozen dataclass (:func:`key`), and the rules that need
 nothing but the keys themselves (rates that divide one another).
 
 Keys carry their unit (``altitude_ft``, ``speed_kias``); the stages convert them to SI through
@@ -77,7 +77,7 @@ def _meta(*, lo: float | None = None, hi: float | None = None, lo_open: bool = F
             "allowed": allowed, "doc": doc}
 
 
-def spec(default: Any, **meta: Any) -> Any:
+def key(default: Any, **meta: Any) -> Any:
     """A scenario key: its default and its rules (:func:`_meta`): bounds ``lo``/``hi`` (closed
     unless ``lo_open``; per entry for an array), ``choices``, array ``shape``, ``special``
     values allowed outside the bounds (``-1 = the inbound course``), ``divides``: keys whose
@@ -97,35 +97,35 @@ def _zeros(*shape: int) -> list:
 
 @dataclass(frozen=True)
 class AircraftConfig:
-    model: str = spec("c172p", doc="settings file aircraft/<model>.toml")
+    model: str = key("c172p", doc="settings file aircraft/<model>.toml")
 
 
 @dataclass(frozen=True)
 class HoldConfig:
-    fix_lat_deg: float = spec(40.0, lo=-80.0, hi=80.0, doc="holding fix latitude")
-    fix_lon_deg: float = spec(-75.0, lo=-180.0, hi=180.0, doc="holding fix longitude")
-    cycles: int = spec(5, lo=1, hi=50, doc="racetrack circuits flown")
-    inbound_course_deg: float = spec(360.0, lo=0.0, hi=360.0, doc="true course to the fix")
-    turn: str = spec("right", choices=("right", "left"), doc="direction of the holding turns")
-    altitude_ft: float = spec(5000.0, lo=1000.0, doc="holding altitude, pressure altitude")
-    speed_kias: float = spec(0.0, lo=0.0,
+    fix_lat_deg: float = key(40.0, lo=-80.0, hi=80.0, doc="holding fix latitude")
+    fix_lon_deg: float = key(-75.0, lo=-180.0, hi=180.0, doc="holding fix longitude")
+    cycles: int = key(5, lo=1, hi=50, doc="racetrack circuits flown")
+    inbound_course_deg: float = key(360.0, lo=0.0, hi=360.0, doc="true course to the fix")
+    turn: str = key("right", choices=("right", "left"), doc="direction of the holding turns")
+    altitude_ft: float = key(5000.0, lo=1000.0, doc="holding altitude, pressure altitude")
+    speed_kias: float = key(0.0, lo=0.0,
                              doc="0 = the aircraft's holding speed, capped at the AIM limit")
-    leg_time_s: float = spec(0.0, lo=0.0, hi=900.0, doc="0 = AIM: 60 s <= 14,000 ft, else 90 s")
-    max_bank_deg: float = spec(25.0, lo=5.0, hi=45.0, doc="bank limit in turns")
-    turn_rate_dps: float = spec(3.0, lo=0.5, hi=6.0, doc="commanded turn rate")
-    allow_speed_above_faa_limit: bool = spec(False, doc="fly above the AIM speed limit")
+    leg_time_s: float = key(0.0, lo=0.0, hi=900.0, doc="0 = AIM: 60 s <= 14,000 ft, else 90 s")
+    max_bank_deg: float = key(25.0, lo=5.0, hi=45.0, doc="bank limit in turns")
+    turn_rate_dps: float = key(3.0, lo=0.5, hi=6.0, doc="commanded turn rate")
+    allow_speed_above_faa_limit: bool = key(False, doc="fly above the AIM speed limit")
 
 
 @dataclass(frozen=True)
 class ApproachConfig:
-    heading_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
+    heading_deg: float = key(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
                               doc="arrival true heading; -1 = the inbound course (direct entry)")
-    minutes_to_fix: float = spec(2.0, lo=0.5, hi=30.0, doc="en-route time before the fix")
+    minutes_to_fix: float = key(2.0, lo=0.5, hi=30.0, doc="en-route time before the fix")
 
 
 @dataclass(frozen=True)
 class ExitConfig:
-    straight_min: float = spec(0.0, lo=0.0, hi=120.0,
+    straight_min: float = key(0.0, lo=0.0, hi=120.0,
                                doc="straight coast on the inbound course after the hold")
 
 
@@ -142,94 +142,94 @@ STRAIGHT_IN_OFFSET_MAX_DEG = 30.0
 
 @dataclass(frozen=True)
 class ApproachContainmentConfig:
-    initial_nm: float = spec(1.0, lo=0.0, lo_open=True,
+    initial_nm: float = key(1.0, lo=0.0, lo_open=True,
                              doc="containment of the initial segment, IAF to IF (PANS-OPS)")
-    intermediate_nm: float = spec(1.0, lo=0.0, lo_open=True,
+    intermediate_nm: float = key(1.0, lo=0.0, lo_open=True,
                                   doc="containment of the intermediate segment, IF to FAF")
-    final_nm: float = spec(0.3, lo=0.0, lo_open=True,
+    final_nm: float = key(0.3, lo=0.0, lo_open=True,
                            doc="containment of the final segment, FAF to MAPt")
-    missed_nm: float = spec(1.0, lo=0.0, lo_open=True,
+    missed_nm: float = key(1.0, lo=0.0, lo_open=True,
                             doc="containment of the missed approach, MAPt to its end")
 
 
 @dataclass(frozen=True)
 class ApproachProcedureConfig:
-    enabled: bool = spec(False, doc="after the last holding cycle, fly the RNAV (GNSS) "
+    enabled: bool = key(False, doc="after the last holding cycle, fly the RNAV (GNSS) "
                                     "straight-in approach from the holding fix (the IAF)")
-    course_deg: float = spec(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
+    course_deg: float = key(-1.0, lo=0.0, hi=360.0, special=(-1.0,),
                              doc="true final approach course; -1 = the inbound course; "
                                  "within 30 deg of it")
-    if_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IAF to IF along the course")
-    faf_distance_nm: float = spec(5.0, lo=1.0, hi=30.0, doc="IF to FAF")
-    mapt_distance_nm: float = spec(5.0, lo=1.0, hi=15.0, doc="FAF to MAPt")
-    if_altitude_ft: float = spec(3000.0, lo=500.0, doc="altitude at the IF")
-    faf_altitude_ft: float = spec(2500.0, lo=500.0, doc="altitude at the FAF")
-    mda_ft: float = spec(1000.0, lo=200.0, doc="minimum descent altitude, held to the MAPt")
-    glidepath_deg: float = spec(3.0, lo=GLIDEPATH_DEG[0], hi=GLIDEPATH_DEG[1],
+    if_distance_nm: float = key(5.0, lo=1.0, hi=30.0, doc="IAF to IF along the course")
+    faf_distance_nm: float = key(5.0, lo=1.0, hi=30.0, doc="IF to FAF")
+    mapt_distance_nm: float = key(5.0, lo=1.0, hi=15.0, doc="FAF to MAPt")
+    if_altitude_ft: float = key(3000.0, lo=500.0, doc="altitude at the IF")
+    faf_altitude_ft: float = key(2500.0, lo=500.0, doc="altitude at the FAF")
+    mda_ft: float = key(1000.0, lo=200.0, doc="minimum descent altitude, held to the MAPt")
+    glidepath_deg: float = key(3.0, lo=GLIDEPATH_DEG[0], hi=GLIDEPATH_DEG[1],
                                 doc="final descent angle from the FAF to the MDA")
-    missed_approach: bool = spec(False, doc="at the MAPt, climb straight ahead")
-    missed_climb_pct: float = spec(2.5, lo=2.0, hi=8.0, doc="missed-approach climb gradient")
-    missed_altitude_ft: float = spec(3000.0, lo=500.0, doc="missed-approach altitude")
-    missed_distance_nm: float = spec(5.0, lo=1.0, hi=30.0,
+    missed_approach: bool = key(False, doc="at the MAPt, climb straight ahead")
+    missed_climb_pct: float = key(2.5, lo=2.0, hi=8.0, doc="missed-approach climb gradient")
+    missed_altitude_ft: float = key(3000.0, lo=500.0, doc="missed-approach altitude")
+    missed_distance_nm: float = key(5.0, lo=1.0, hi=30.0,
                                      doc="length of the straight missed approach flown")
     containment: ApproachContainmentConfig = field(default_factory=ApproachContainmentConfig)
 
 
 @dataclass(frozen=True)
 class WindConfig:
-    from_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true direction the wind blows from")
-    speed_kt: float = spec(0.0, lo=0.0, hi=100.0, doc="steady wind speed")
-    turbulence: str = spec("none", choices=("none", "light", "moderate", "severe"),
+    from_deg: float = key(0.0, lo=0.0, hi=360.0, doc="true direction the wind blows from")
+    speed_kt: float = key(0.0, lo=0.0, hi=100.0, doc="steady wind speed")
+    turbulence: str = key("none", choices=("none", "light", "moderate", "severe"),
                            doc="MIL-spec turbulence, seeded from the scenario seed")
 
 
 @dataclass(frozen=True)
 class FlightConfig:
-    rate_hz: float = spec(200.0, lo=50.0, hi=1000.0, multiple_of=GUIDANCE_HZ,
+    rate_hz: float = key(200.0, lo=50.0, hi=1000.0, multiple_of=GUIDANCE_HZ,
                           doc="JSBSim integration rate; a multiple of the 10 Hz guidance rate")
 
 
 @dataclass(frozen=True)
 class GyroConfig:
-    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+    misalignment: list = key(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
                               hi=SMALL_ANGLE_MAX_RAD,
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
-    scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
-    bias_deg_h: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
-    bias_instability_deg_h: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
-    bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
+    scale_factor_ppm: list = key(_zeros(3), shape=(3,), doc="scale-factor error per axis")
+    bias_deg_h: list = key(_zeros(3), shape=(3,), doc="constant bias per axis")
+    bias_instability_deg_h: list = key(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_correlation_s: float = key(3600.0, lo=0.0, lo_open=True,
                                      doc="Gauss-Markov correlation time")
-    random_walk_deg_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ARW, deg/sqrt(h)")
-    rate_random_walk_deg_h_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="deg/h/sqrt(h)")
-    quantization_rad: float = spec(0.0, lo=0.0, doc="LSB of delta-theta")
-    g_sensitivity_deg_h_g: list = spec(_zeros(3, 3), shape=(3, 3), doc="deg/h per g")
+    random_walk_deg_rh: list = key(_zeros(3), lo=0.0, shape=(3,), doc="ARW, deg/sqrt(h)")
+    rate_random_walk_deg_h_rh: list = key(_zeros(3), lo=0.0, shape=(3,), doc="deg/h/sqrt(h)")
+    quantization_rad: float = key(0.0, lo=0.0, doc="LSB of delta-theta")
+    g_sensitivity_deg_h_g: list = key(_zeros(3, 3), shape=(3, 3), doc="deg/h per g")
 
 
 @dataclass(frozen=True)
 class AccelConfig:
-    misalignment: list = spec(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
+    misalignment: list = key(_zeros(3, 3), shape=(3, 3), lo=-SMALL_ANGLE_MAX_RAD,
                               hi=SMALL_ANGLE_MAX_RAD,
                               doc="cross-axis coupling, row = sensing axis, zero diagonal")
-    scale_factor_ppm: list = spec(_zeros(3), shape=(3,), doc="scale-factor error per axis")
-    bias_ug: list = spec(_zeros(3), shape=(3,), doc="constant bias per axis")
-    bias_instability_ug: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
-    bias_correlation_s: float = spec(3600.0, lo=0.0, lo_open=True,
+    scale_factor_ppm: list = key(_zeros(3), shape=(3,), doc="scale-factor error per axis")
+    bias_ug: list = key(_zeros(3), shape=(3,), doc="constant bias per axis")
+    bias_instability_ug: list = key(_zeros(3), lo=0.0, shape=(3,), doc="Gauss-Markov 1-sigma")
+    bias_correlation_s: float = key(3600.0, lo=0.0, lo_open=True,
                                      doc="Gauss-Markov correlation time")
-    random_walk_mps_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="VRW, m/s/sqrt(h)")
-    rate_random_walk_ug_rh: list = spec(_zeros(3), lo=0.0, shape=(3,), doc="ug/sqrt(h)")
-    quantization_mps: float = spec(0.0, lo=0.0, doc="LSB of delta-v")
+    random_walk_mps_rh: list = key(_zeros(3), lo=0.0, shape=(3,), doc="VRW, m/s/sqrt(h)")
+    rate_random_walk_ug_rh: list = key(_zeros(3), lo=0.0, shape=(3,), doc="ug/sqrt(h)")
+    quantization_mps: float = key(0.0, lo=0.0, doc="LSB of delta-v")
 
 
 @dataclass(frozen=True)
 class ImuConfig:
-    preset: str = spec("perfect", choices=tuple(PRESETS),
+    preset: str = key("perfect", choices=tuple(PRESETS),
                        doc="base error model; explicit imu keys override it")
-    rate_hz: float = spec(100.0, lo=1.0, hi=2000.0, divides=("flight.rate_hz",),
+    rate_hz: float = key(100.0, lo=1.0, hi=2000.0, divides=("flight.rate_hz",),
                           doc="IMU sample rate; must divide flight.rate_hz")
-    output_word: str = spec("float64", choices=("float32", "float64"),
+    output_word: str = key("float64", choices=("float32", "float64"),
                             doc="precision of the increments the IMU outputs (remainder "
                                 "carried); every preset but perfect sets float32")
-    mounting_urad: list = spec(_zeros(3), shape=(3,), lo=-SMALL_ANGLE_MAX_URAD,
+    mounting_urad: list = key(_zeros(3), shape=(3,), lo=-SMALL_ANGLE_MAX_URAD,
                                hi=SMALL_ANGLE_MAX_URAD,
                                doc="IMU-to-body mounting error, small angles (roll, pitch, yaw)")
     gyro: GyroConfig = field(default_factory=GyroConfig)
@@ -238,13 +238,13 @@ class ImuConfig:
 
 @dataclass(frozen=True)
 class GpsFaultConfig:
-    kind: str = spec("none", choices=("none", "step", "ramp"),
+    kind: str = key("none", choices=("none", "step", "ramp"),
                      doc="fault added to the position fixes: a step or a ramp from start_s")
-    start_s: float = spec(0.0, lo=0.0, doc="fault onset, s from scenario start")
-    duration_s: float = spec(0.0, lo=0.0, doc="0 = until the end of the flight")
-    step_m: float = spec(0.0, lo=0.0, doc="step size, horizontal")
-    ramp_mps: float = spec(0.0, lo=0.0, doc="ramp rate, horizontal")
-    bearing_deg: float = spec(0.0, lo=0.0, hi=360.0, doc="true bearing of the fault offset")
+    start_s: float = key(0.0, lo=0.0, doc="fault onset, s from scenario start")
+    duration_s: float = key(0.0, lo=0.0, doc="0 = until the end of the flight")
+    step_m: float = key(0.0, lo=0.0, doc="step size, horizontal")
+    ramp_mps: float = key(0.0, lo=0.0, doc="ramp rate, horizontal")
+    bearing_deg: float = key(0.0, lo=0.0, hi=360.0, doc="true bearing of the fault offset")
 
 
 @dataclass(frozen=True)
@@ -252,27 +252,27 @@ class AssumedImuConfig(ImuConfig):
     """``[nav.assumed_imu]``: what the navigator believes about the IMU (its datasheet), the
     same keys as ``[imu]``; the truth unit is not changed by it."""
 
-    preset: str = spec("datasheet", choices=("datasheet", *PRESETS),
+    preset: str = key("datasheet", choices=("datasheet", *PRESETS),
                        doc="datasheet: the terms the [imu] preset's datasheet publishes "
                            "(the paper's classes: none, their misalignment is not on it)")
 
 
 @dataclass(frozen=True)
 class OutageWindow:
-    start: Any = spec("hold_entry", doc="time in s, or an event: hold_entry, hold_exit, "
+    start: Any = key("hold_entry", doc="time in s, or an event: hold_entry, hold_exit, "
                                         "segment:<n>, exit_straight_end, fix:IF, fix:FAF, "
                                         "fix:MAPt, missed_approach")
-    end: Any = spec("hold_exit")
+    end: Any = key("hold_exit")
 
 
 @dataclass(frozen=True)
 class GpsConfig:
-    rate_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=100.0, doc="fix rate")
-    position_sigma_m: float = spec(2.0, lo=0.0, doc="horizontal 1-sigma white noise per axis")
-    vertical_sigma_m: float = spec(3.0, lo=0.0, doc="vertical 1-sigma white noise")
-    velocity_sigma_mps: float = spec(0.05, lo=0.0, doc="1-sigma white noise per axis")
-    lever_arm_m: list = spec(_zeros(3), shape=(3,), doc="antenna in body axes from the IMU")
-    outage: list = spec([], doc="windows GPS is withheld; start/end in s or an event: "
+    rate_hz: float = key(1.0, lo=0.0, lo_open=True, hi=100.0, doc="fix rate")
+    position_sigma_m: float = key(2.0, lo=0.0, doc="horizontal 1-sigma white noise per axis")
+    vertical_sigma_m: float = key(3.0, lo=0.0, doc="vertical 1-sigma white noise")
+    velocity_sigma_mps: float = key(0.05, lo=0.0, doc="1-sigma white noise per axis")
+    lever_arm_m: list = key(_zeros(3), shape=(3,), doc="antenna in body axes from the IMU")
+    outage: list = key([], doc="windows GPS is withheld; start/end in s or an event: "
                                 "hold_entry, hold_exit, segment:<n>, exit_straight_end, "
                                 "fix:IF, fix:FAF, fix:MAPt, missed_approach")
     fault: GpsFaultConfig = field(default_factory=GpsFaultConfig)
@@ -280,40 +280,40 @@ class GpsConfig:
 
 @dataclass(frozen=True)
 class BaroConfig:
-    rate_hz: float = spec(10.0, lo=0.0, lo_open=True, hi=100.0, doc="baro reading rate")
-    bias_m: float = spec(0.0, doc="pressure-altitude bias")
-    noise_sigma_m: float = spec(1.0, lo=0.0, doc="pressure-altitude white noise 1-sigma")
+    rate_hz: float = key(10.0, lo=0.0, lo_open=True, hi=100.0, doc="baro reading rate")
+    bias_m: float = key(0.0, doc="pressure-altitude bias")
+    noise_sigma_m: float = key(1.0, lo=0.0, doc="pressure-altitude white noise 1-sigma")
 
 
 @dataclass(frozen=True)
 class FilterConfig:
-    states: int = spec(15, choices=(15, 21, 27),
+    states: int = key(15, choices=(15, 21, 27),
                        doc="15; 21 adds gyro and accel scale factors; 27 also gyro misalignment")
-    covariance_rate_hz: float = spec(10.0, lo=0.1, hi=2000.0, divides=("imu.rate_hz",),
+    covariance_rate_hz: float = key(10.0, lo=0.1, hi=2000.0, divides=("imu.rate_hz",),
                                      doc="covariance propagation rate; must divide imu.rate_hz")
-    init_position_sigma_m: float = spec(1.0, lo=0.0, lo_open=True, doc="initial 1-sigma, per axis")
-    init_velocity_sigma_mps: float = spec(0.05, lo=0.0, lo_open=True,
+    init_position_sigma_m: float = key(1.0, lo=0.0, lo_open=True, doc="initial 1-sigma, per axis")
+    init_velocity_sigma_mps: float = key(0.05, lo=0.0, lo_open=True,
                                           doc="initial 1-sigma, per axis")
-    init_attitude_sigma_urad: float = spec(100.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
+    init_attitude_sigma_urad: float = key(100.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
                                            doc="initial roll/pitch 1-sigma")
-    init_heading_sigma_urad: float = spec(1000.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
+    init_heading_sigma_urad: float = key(1000.0, lo=0.0, lo_open=True, hi=SMALL_ANGLE_MAX_URAD,
                                           doc="initial heading 1-sigma")
 
 
 @dataclass(frozen=True)
 class MonitorConfig:
-    false_alarm_probability: float = spec(1e-5, lo=0.0, lo_open=True, hi=0.5,
+    false_alarm_probability: float = key(1e-5, lo=0.0, lo_open=True, hi=0.5,
                                           doc="chi-square test of each GPS update (NIS, 6 "
                                               "dof): P(reject | fault-free)")
 
 
 @dataclass(frozen=True)
 class NavConfig:
-    init: str = spec("truth", choices=("truth", "drawn"),
+    init: str = key("truth", choices=("truth", "drawn"),
                      doc="truth: zero initial error; drawn: from the initial covariance")
-    output_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("imu.rate_hz",),
+    output_hz: float = key(10.0, lo=1.0, hi=1000.0, divides=("imu.rate_hz",),
                             doc="rate of /nav/state and /nav/error; must divide imu.rate_hz")
-    coast_start: str = spec("filter", choices=("filter", "truth"),
+    coast_start: str = key("filter", choices=("filter", "truth"),
                             doc="filter: coast from the GPS-aided estimate; truth: nav state "
                                 "set to truth when GPS is first withheld (the paper's "
                                 "perfect calibration)")
@@ -324,36 +324,36 @@ class NavConfig:
 
 @dataclass(frozen=True)
 class RecordConfig:
-    imu_ros: bool = spec(True, doc="also write /imu/ros as ROS 2 sensor_msgs/msg/Imu")
-    imu_ros_hz: float = spec(10.0, lo=0.0, lo_open=True, hi=1000.0, special=(0.0,),
+    imu_ros: bool = key(True, doc="also write /imu/ros as ROS 2 sensor_msgs/msg/Imu")
+    imu_ros_hz: float = key(10.0, lo=0.0, lo_open=True, hi=1000.0, special=(0.0,),
                              divides=("imu.rate_hz",),
                              doc="/imu/ros rate (block-mean rates), must divide imu.rate_hz; "
                                  "0 = every IMU sample")
-    truth_hz: float = spec(10.0, lo=1.0, hi=1000.0, divides=("flight.rate_hz",),
+    truth_hz: float = key(10.0, lo=1.0, hi=1000.0, divides=("flight.rate_hz",),
                            doc="rate of /truth/state; must divide flight.rate_hz")
-    fix_hz: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0,
+    fix_hz: float = key(1.0, lo=0.0, lo_open=True, hi=1000.0,
                          divides=("flight.rate_hz", "nav.output_hz"),
                          doc="rate of /truth/fix and /nav/fix (map tracks); must divide "
                              "nav.output_hz")
-    imu_samples_per_message: int = spec(10, lo=1, hi=1000,
+    imu_samples_per_message: int = key(10, lo=1, hi=1000,
                                         doc="consecutive IMU samples in each /imu message")
 
 
 @dataclass(frozen=True)
 class ContainmentConfig:
-    hal_m: float = spec(555.6, lo=0.0, lo_open=True,
+    hal_m: float = key(555.6, lo=0.0, lo_open=True,
                         doc="horizontal alert limit the run is judged against; NPA 0.3 NM")
-    val_m: float = spec(50.0, lo=0.0, lo_open=True, doc="vertical alert limit (LPV 50 m)")
-    integrity_risk: float = spec(1e-7, lo=0.0, lo_open=True, hi=0.1,
+    val_m: float = key(50.0, lo=0.0, lo_open=True, doc="vertical alert limit (LPV 50 m)")
+    integrity_risk: float = key(1e-7, lo=0.0, lo_open=True, hi=0.1,
                                  doc="P(HPE > HPL) allowed per epoch; sets K_H and K_V")
 
 
 @dataclass(frozen=True)
 class MonteCarloConfig:
-    runs: int = spec(1000, lo=1, doc="IMU realizations drawn over the one flight")
-    navigator: str = spec("filter", choices=("filter", "free_inertial"),
+    runs: int = key(1000, lo=1, doc="IMU realizations drawn over the one flight")
+    navigator: str = key("filter", choices=("filter", "free_inertial"),
                           doc="filter: the GPS/baro-aided ESKF; free_inertial: mechanize only")
-    batch_memory_mb: float = spec(1024.0, lo=16.0,
+    batch_memory_mb: float = key(1024.0, lo=16.0,
                                   doc="memory bound of one batch of runs (IMU samples + nav)")
     population: dict = field(default_factory=dict, metadata=_meta(
         doc="per error term a distribution; schema in imu_emulator.montecarlo.population"))
@@ -361,11 +361,11 @@ class MonteCarloConfig:
 
 @dataclass(frozen=True)
 class Scenario:
-    name: str = spec("scenario", check=_is_name, allowed=NAME_ALLOWED,
+    name: str = key("scenario", check=_is_name, allowed=NAME_ALLOWED,
                      doc="run name, the stem of the files written; defaults to the file's stem")
-    seed: int = spec(0, lo=0, hi=JSBSIM_SEED_MAX,
+    seed: int = key(0, lo=0, hi=JSBSIM_SEED_MAX,
                      doc="seeds every random stage (JSBSim's turbulence takes a 32-bit int)")
-    epoch_utc: str = spec("2026-06-01T12:00:00Z", check=_is_epoch, allowed=EPOCH_ALLOWED,
+    epoch_utc: str = key("2026-06-01T12:00:00Z", check=_is_epoch, allowed=EPOCH_ALLOWED,
                           doc="UTC time of t = 0")
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
     hold: HoldConfig = field(default_factory=HoldConfig)
