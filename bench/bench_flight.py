@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from imu_emulator import scenario, scenario_schema
-from imu_emulator.flight.session import fly, prepare
+from imu_emulator.flight.session import fly, prepare_flight
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
 
@@ -29,7 +29,7 @@ def timed(fn) -> tuple[float, float, object]:
 
 def bare(sc: scenario_schema.Scenario, steps: int) -> tuple[float, float]:
     """Wall and CPU seconds of ``steps`` bare fdm.run() calls on the trimmed model."""
-    fdm, _, _ = prepare(sc)
+    fdm, _, _ = prepare_flight(sc)
     run = fdm.run
 
     def loop() -> None:

@@ -6,7 +6,7 @@ import pytest
 from imu_emulator import scenario, scenario_schema
 from imu_emulator.aircraft_settings import bank_margin_rad, load_settings
 from imu_emulator.flight.plan import DURATION_MARGIN, duration_bound_s, isa_tas_mps
-from imu_emulator.flight.session import fly, prepare
+from imu_emulator.flight.session import fly, prepare_flight
 from imu_emulator.units import FT_TO_M, KT_TO_MPS
 
 SHORT = {"hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5}}
@@ -19,7 +19,7 @@ def bound_of(s: scenario_schema.Scenario) -> float:
 @pytest.mark.parametrize("path", ["scenarios/default.toml", "scenarios/paper_jet_230kias.toml"])
 def test_isa_true_airspeed_is_jsbsims(path):
     s = scenario.load(path)
-    _, _, plan = prepare(s)  # JSBSim's velocities/vtrue-fps at the trimmed holding speed
+    _, _, plan = prepare_flight(s)  # JSBSim's velocities/vtrue-fps at the trimmed holding speed
     tas = isa_tas_mps(s.hold.speed_kias * KT_TO_MPS, s.hold.altitude_ft * FT_TO_M)
     assert tas == pytest.approx(plan.tas_mps, rel=5e-3)
 

@@ -24,7 +24,7 @@ from numba import njit
 
 from imu_emulator import scenario
 from imu_emulator.flight.fdm import TruthRecorder, assemble_truth, join_truth
-from imu_emulator.flight.session import _TruthParts, fly, prepare
+from imu_emulator.flight.session import _TruthParts, fly, prepare_flight
 from imu_emulator.flight.truth import Truth
 from imu_emulator.rotations import (
     quat_conjugate,
@@ -127,7 +127,7 @@ def test_derived_geodetic_ned_velocity_and_time_match_jsbsim():
     """The rows hold the ECI state only; latitude, longitude, height, NED velocity and time are
     derived. Compare them with JSBSim's own properties over a banked minute."""
     sc = scenario.from_dict({"name": "frames"})
-    fdm, _, _ = prepare(sc)
+    fdm, _, _ = prepare_flight(sc)
     fdm["ap/roll-cmd-rad"] = 0.3
     recorder = TruthRecorder(fdm)
     names = ("position/lat-geod-rad", "position/long-gc-rad", "position/geod-alt-ft",
@@ -216,7 +216,7 @@ def test_truth_parts_streamed_while_flying_join_to_the_whole_tables_truth():
     parts are bit for bit what one assembly of the whole row table gives, through a full
     turn (the heading wraps, and with it the sign of the Euler quaternion)."""
     sc = scenario.from_dict({"name": "parts"})
-    fdm, _, _ = prepare(sc)
+    fdm, _, _ = prepare_flight(sc)
     fdm["ap/roll-cmd-rad"] = 0.3
     recorder = TruthRecorder(fdm)
     dt = 1.0 / sc.flight.rate_hz

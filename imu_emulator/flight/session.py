@@ -62,7 +62,7 @@ def _guidance_gains(settings: AircraftSettings) -> tuple[LnavGains, float]:
             bank_margin_rad(settings))
 
 
-def prepare(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftSettings, FlightPlan]:
+def prepare_flight(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftSettings, FlightPlan]:
     """Validate, open JSBSim, plan the path from the trimmed airspeed, trim at the start."""
     check_rates(scenario, scenario.name)  # for Scenario objects built without the loader
     settings = load_settings(scenario.aircraft.model)
@@ -229,7 +229,7 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     -------
     Flight, truncated at an in-flight fault or Ctrl-C (``error`` set) rather than raised.
     """
-    fdm, settings, plan = prepare(scenario)
+    fdm, settings, plan = prepare_flight(scenario)
     gains, _ = _guidance_gains(settings)
     g = earth.gravity_n(plan.hold.fix_lat_rad, plan.hold.fix_alt_m)[2]
     lnav = Lnav(plan.path, gains, g)
