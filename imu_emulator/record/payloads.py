@@ -140,13 +140,13 @@ def ros_imu_layout(frame_id: str) -> wire.FixedLayout:
     no_orientation = np.array([0.0, 0.0, 0.0, 1.0, -1.0] + [0.0] * 8, "<f8").tobytes()
     return wire.FixedLayout([
         wire.const("_encapsulation", CDR_LE_HEADER),
-        wire.Segment("stamp_sec", "<i4"), wire.Segment("stamp_nanosec", "<u4"),
+        wire.Slot("stamp_sec", "<i4"), wire.Slot("stamp_nanosec", "<u4"),
         wire.const("_frame_id", len(name).to_bytes(4, "little") + name + padding),
         wire.const("_orientation", no_orientation),
-        wire.Segment("angular_velocity", "<f8", (3,)),
-        wire.Segment("angular_velocity_covariance", "<f8", (9,)),
-        wire.Segment("linear_acceleration", "<f8", (3,)),
-        wire.Segment("linear_acceleration_covariance", "<f8", (9,)),
+        wire.Slot("angular_velocity", "<f8", (3,)),
+        wire.Slot("angular_velocity_covariance", "<f8", (9,)),
+        wire.Slot("linear_acceleration", "<f8", (3,)),
+        wire.Slot("linear_acceleration_covariance", "<f8", (9,)),
     ])
 
 
@@ -204,23 +204,23 @@ def timestamp_piece(log_time_ns: np.ndarray, field: int = LOCATION_FIX_TIMESTAMP
 
 # ----------------------------------------------------------------------------- foxglove poses
 
-def _vector_fields(name: str, axes: str) -> list[wire.Segment]:
+def _vector_fields(name: str, axes: str) -> list[wire.Slot]:
     """foxglove.Vector3 (x, y, z) or Quaternion (x, y, z, w) with every double written: one
     (n, len(axes)) data column ``name``."""
     segments = []
     for k, axis in enumerate(axes):
         segments += [wire.const(f"_tag_{name}_{axis}", wire.tag(k + 1, wire.WIRE_I64)),
-                     wire.Segment(f"{name}_{axis}", "<f8")]
+                     wire.Slot(f"{name}_{axis}", "<f8")]
     return segments
 
 
-def _nested(number: int, segments: list[wire.Segment]) -> list[wire.Segment]:
+def _nested(number: int, segments: list[wire.Slot]) -> list[wire.Slot]:
     size = sum(np.dtype((s.dtype, s.shape)).itemsize for s in segments)
     head = wire.tag(number, wire.WIRE_LEN) + wire.varint(size)
     return [wire.const(f"_head_{segments[0].name}", head), *segments]
 
 
-def _string_field(number: int, text: str) -> wire.Segment:
+def _string_field(number: int, text: str) -> wire.Slot:
     return wire.const(f"_string_{number}", wire.length_delimited(number, text.encode()))
 
 

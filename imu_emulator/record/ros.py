@@ -161,7 +161,7 @@ def cdr_layout(fields: Sequence[tuple]) -> wire.FixedLayout:
             data = kind.encode() + b"\x00"
             segments.append(wire.const(name, struct.pack("<I", len(data)) + data))
         else:
-            segments.append(wire.Segment(name, kind, shape[0] if shape else ()))
+            segments.append(wire.Slot(name, kind, shape[0] if shape else ()))
         offset += np.dtype((segments[-1].dtype, segments[-1].shape)).itemsize
     return wire.FixedLayout(segments)
 

@@ -49,7 +49,7 @@ def length_delimited(field_number: int, payload: bytes) -> bytes:
 
 
 @dataclass(frozen=True)
-class Segment:
+class Slot:
     """A run of bytes in every row: a data column (``const is None``) or constant bytes."""
 
     name: str
@@ -58,27 +58,27 @@ class Segment:
     const: bytes | None = None
 
 
-def const(name: str, data: bytes) -> Segment:
+def const(name: str, data: bytes) -> Slot:
     """Constant bytes, the same in every row."""
-    return Segment(name, "u1", (len(data),), data)
+    return Slot(name, "u1", (len(data),), data)
 
 
-def double_field(number: int, name: str) -> list[Segment]:
+def double_field(number: int, name: str) -> list[Slot]:
     """Protobuf ``double`` field: tag + 8 bytes."""
-    return [const(f"_tag_{name}", tag(number, WIRE_I64)), Segment(name, "<f8")]
+    return [const(f"_tag_{name}", tag(number, WIRE_I64)), Slot(name, "<f8")]
 
 
-def bool_field(number: int, name: str) -> list[Segment]:
+def bool_field(number: int, name: str) -> list[Slot]:
     """Protobuf ``bool`` field written even when false: tag + one varint byte (0 or 1)."""
-    return [const(f"_tag_{name}", tag(number, WIRE_VARINT)), Segment(name, "u1")]
+    return [const(f"_tag_{name}", tag(number, WIRE_VARINT)), Slot(name, "u1")]
 
 
-def packed_doubles_field(number: int, name: str, count: int) -> list[Segment]:
+def packed_doubles_field(number: int, name: str, count: int) -> list[Slot]:
     """Protobuf ``repeated double`` (packed) of a fixed ``count``; nothing when count is 0."""
     if count == 0:
         return []
     head = tag(number, WIRE_LEN) + varint(8 * count)
-    return [const(f"_tag_{name}", head), Segment(name, "<f8", (count,))]
+    return [const(f"_tag_{name}", head), Slot(name, "<f8", (count,))]
 
 
 class FixedLayout:
@@ -89,7 +89,7 @@ class FixedLayout:
     segments : the row's segments in byte order (names unique).
     """
 
-    def __init__(self, segments: Sequence[Segment]):
+    def __init__(self, segments: Sequence[Slot]):
         self.segments = tuple(segments)
         self.dtype = np.dtype([(s.name, s.dtype, s.shape) for s in self.segments])
         self.columns = tuple(s.name for s in self.segments if s.const is None)
@@ -137,14 +137,14 @@ def message_header(channel_id: int, payload_bytes: int | None) -> FixedLayout:
     column ``record_length`` (variable-width payloads)."""
     opcode = const("_opcode", bytes([MESSAGE_OPCODE]))
     if payload_bytes is None:
-        length = Segment("record_length", "<u8")
+        length = Slot("record_length", "<u8")
     else:
         record_length = MESSAGE_HEADER_BYTES + payload_bytes
         length = const("_record_length", record_length.to_bytes(8, "little"))
     return FixedLayout([
         opcode, length,
         const("_channel_id", channel_id.to_bytes(2, "little")),
-        Segment("sequence", "<u4"), Segment("log_time", "<u8"), Segment("publish_time", "<u8"),
+        Slot("sequence", "<u4"), Slot("log_time", "<u8"), Slot("publish_time", "<u8"),
     ])
 
 
