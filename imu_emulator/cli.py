@@ -168,7 +168,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
-    from imu_emulator.montecarlo import montecarlo_command
+    from imu_emulator.montecarlo.commands import montecarlo_command
 
     return montecarlo_command(args.scenario, runs=args.runs, dask=args.dask,
                               overrides=args.set, out_dir=args.out, navigator=args.navigator,
@@ -176,7 +176,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 
 
 def _cmd_spec(args: argparse.Namespace) -> int:
-    from imu_emulator.montecarlo import spec_command
+    from imu_emulator.montecarlo.commands import spec_command
 
     return spec_command(args.scenario, hal_m=args.hal, risk=args.risk, runs=args.runs,
                         dask=args.dask, overrides=args.set, out_dir=args.out,
@@ -186,7 +186,7 @@ def _cmd_spec(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from imu_emulator.montecarlo import sweep_command
+    from imu_emulator.montecarlo.commands import sweep_command
 
     return sweep_command(args.grid, dask=args.dask, out_dir=args.out, quiet=args.quiet)
 

@@ -1,5 +1,6 @@
-"""The package's import graph: the scenario, the log and the analysis load without JSBSim or
-the flight stage's loop, so reading a scenario or a log costs no flight simulator."""
+"""The package's import graph: the scenario, the log, the analysis and every package's
+``__init__`` load without JSBSim or the flight stage's loop, so reading a scenario or a log
+costs no flight simulator."""
 
 import subprocess
 import sys
@@ -10,7 +11,9 @@ HEAVY = ("jsbsim", "imu_emulator.flight.session", "imu_emulator.flight.fdm")
 
 
 @pytest.mark.parametrize("module", ["imu_emulator.scenario", "imu_emulator.record", "analysis",
-                                    "imu_emulator.playback"])
+                                    "imu_emulator.playback", "imu_emulator.flight",
+                                    "imu_emulator.imu", "imu_emulator.nav",
+                                    "imu_emulator.montecarlo"])
 def test_importing_leaves_jsbsim_and_the_flight_loop_unloaded(module):
     code = (f"import sys, {module}\n"
             f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")

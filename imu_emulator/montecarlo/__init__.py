@@ -8,7 +8,8 @@ run axis in memory-bounded batches (:mod:`.engine`), in this process or on Dask
 distribution, P(error > HAL) with its Clopper-Pearson interval and each term's share of the
 error (:mod:`.study`, :mod:`.statistics`). :mod:`.spec` inverts it: the largest 1-sigma gyro
 misalignment whose risk of exceeding the HAL stays below a given probability. :mod:`.sweep`
-runs a grid of scenarios. :mod:`.commands` are the CLI entry points.
+runs a grid of scenarios. :mod:`.commands` are the CLI entry points. Those two fly, so this
+package's ``__init__`` imports neither and loads no JSBSim.
 
 The linear risk engine answers down to certification risks (1e-7) in seconds: the error is
 linear in the population's terms, so a few full navigations give its map (:mod:`.linear`),
@@ -21,14 +22,11 @@ batch it runs: its term values come from ``run_seed(stage_seed(s, "population"),
 random processes from ``run_seed(stage_seed(s, "imu"), i)`` (``trial(seed)`` semantics).
 """
 
-from imu_emulator.montecarlo.commands import montecarlo_command, spec_command, sweep_command
 from imu_emulator.montecarlo.engine import Shared, prepare, run_batch
 from imu_emulator.montecarlo.population import Population, population_from_config
 from imu_emulator.montecarlo.spec import SpecResult, invert_spec, spec_text
 from imu_emulator.montecarlo.study import MonteCarloResult, monte_carlo, report, report_text
-from imu_emulator.montecarlo.sweep import run_sweep
 
 __all__ = ["MonteCarloResult", "Population", "Shared", "SpecResult", "invert_spec",
-           "monte_carlo", "montecarlo_command", "population_from_config", "prepare", "report",
-           "report_text", "run_batch", "run_sweep", "spec_command", "spec_text",
-           "sweep_command"]
+           "monte_carlo", "population_from_config", "prepare", "report", "report_text",
+           "run_batch", "spec_text"]
