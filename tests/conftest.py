@@ -21,7 +21,7 @@ from support.scenarios import SHORT_FLIGHT, SHORT_RUN
 
 from imu_emulator import scenario
 from imu_emulator.cli import main
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 

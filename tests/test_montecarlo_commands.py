@@ -12,7 +12,7 @@ import pytest
 from support.scenarios import MONTECARLO_SHORT
 
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight import fly
+from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import commands, sweep
 from imu_emulator.montecarlo.engine import RESULT_FIELDS
 

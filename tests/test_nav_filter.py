@@ -19,17 +19,17 @@ from support.tactical import Tactical
 
 from imu_emulator import earth, rotations
 from imu_emulator.errors import ScenarioError
-from imu_emulator.gnss import GnssFixes, make_fixes
+from imu_emulator.gps import GpsFixes, make_fixes
 from imu_emulator.imu.samples import ImuSamples
-from imu_emulator.nav import (
-    ImuErrorSigmas,
-    initial_state,
-    make_baro,
-    navigate,
-    navigate_batch,
-    navigation_errors,
+from imu_emulator.nav import ImuErrorSigmas, initial_state, make_baro, navigate, navigate_batch
+from imu_emulator.record.nav_error import navigation_errors
+from imu_emulator.scenario_schema import (
+    BaroConfig,
+    FilterConfig,
+    GpsConfig,
+    NavConfig,
+    OutageWindow,
 )
-from imu_emulator.scenario import BaroConfig, FilterConfig, GpsConfig, NavConfig, OutageWindow
 from imu_emulator.units import DPH_TO_RPS
 
 PERFECT = ImuErrorSigmas.perfect()
@@ -115,8 +115,8 @@ def test_free_inertial_tilt_oscillates_at_the_schuler_period():
     flight = flight_from(stationary(), duration_s, imu_hz=10.0, truth_hz=1.0)
     rng = np.random.default_rng(3)
     readings = make_baro(flight.truth, BaroConfig(rate_hz=1.0, noise_sigma_m=0.5), rng)
-    no_fixes = GnssFixes(*(np.zeros(0) for _ in range(4)), np.zeros((0, 3)), np.full(3, 2.0),
-                         np.full(3, 0.05), np.zeros(3), np.zeros((0, 2)))
+    no_fixes = GpsFixes(*(np.zeros(0) for _ in range(4)), np.zeros((0, 3)), np.full(3, 2.0),
+                        np.full(3, 0.05), np.zeros(3), np.zeros((0, 2)))
     config = NavConfig(output_hz=1.0)
     init = initial_state(flight.truth, flight.imu, readings, config, PERFECT)
     tilted = rotations.quat_multiply(rotations.rotvec_to_quat(np.array([100e-6, 0.0, 0.0])),
@@ -218,8 +218,7 @@ def test_fixes_between_imu_samples_are_taken_at_their_own_time(circuits):
     gps = GpsConfig(position_sigma_m=0.01, vertical_sigma_m=0.01, velocity_sigma_mps=0.001)
     fixes = make_fixes(circuits.truth, circuits.events, gps, np.random.default_rng(0))
     shifted_t = fixes.time_s[:-1] + 0.003
-    from imu_emulator.gnss import truth_at
-    lat, lon, alt, v_n, _, _ = truth_at(circuits.truth, shifted_t)
+    lat, lon, alt, v_n, _, _ = circuits.truth.at(shifted_t)
     shifted = dataclasses.replace(fixes, time_s=shifted_t, lat_rad=lat, lon_rad=lon, alt_m=alt,
                                   v_n=v_n)
     readings = make_baro(circuits.truth, BaroConfig(), np.random.default_rng(0))

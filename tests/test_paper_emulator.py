@@ -27,7 +27,8 @@ import pytest
 from analysis import farrell1999, laws, linear_errors
 from analysis.flightlog import load_log
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight import event_time, flight_summary
+from imu_emulator.flight.summary import flight_summary
+from imu_emulator.flight.truth import event_time
 from imu_emulator.record import nav_error
 from imu_emulator.run import execute, summary
 
@@ -154,9 +155,9 @@ def test_turn_then_straight_within_15_percent_of_3600_f_g_m2_at_ten_minutes(tmp_
     flight = result.flight
     turn_start = event_time(flight.events, "segment:1:turn")
     turn_end = event_time(flight.events, "segment:2:straight")
-    assert result.gnss.outages[0][0] == pytest.approx(turn_start)
+    assert result.gps.outages[0][0] == pytest.approx(turn_start)
     at_s = turn_end + 60.0 * STRAIGHT_MIN
-    assert at_s <= result.gnss.outages[0][1]
+    assert at_s <= result.gps.outages[0][1]
     hold = flight.hold
     err = nav_error(result.nav, flight.truth, fix_lat_rad=hold.fix_lat_rad,
                     fix_lon_rad=hold.fix_lon_rad, inbound_course_rad=hold.inbound_course_rad)

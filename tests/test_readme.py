@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 from imu_emulator.cli import build_parser
-from imu_emulator.scenario import keys_markdown
+from imu_emulator.scenario_schema import keys_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

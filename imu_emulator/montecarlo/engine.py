@@ -35,8 +35,8 @@ import numpy as np
 
 from imu_emulator.earth import C_en, geodetic_to_ecef, stack3
 from imu_emulator.errors import FlightError
-from imu_emulator.flight import Flight
-from imu_emulator.gnss import GnssFixes, first_outage_rows, make_fixes
+from imu_emulator.flight.flown import Flight
+from imu_emulator.gps import GpsFixes, first_outage_rows, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure, run_seed
 from imu_emulator.montecarlo import _kernels
 from imu_emulator.montecarlo.population import Population, rms_imu_config, run_models
@@ -50,17 +50,15 @@ from imu_emulator.nav import (
 )
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR
 from imu_emulator.nav.navigator import (
-    OUT_IDX_ARG,
     batch_kernel_inputs,
     coast_reset,
     output_indices,
 )
-from imu_emulator.record.nav_error import interpolation_weights
-from imu_emulator.scenario import Scenario
+from imu_emulator.record.nav_error import check_covered
+from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng, stage_seed
 
 BYTES_PER_DOUBLE = 8
-SHARED_RUN_ARGS = (0, 1, 13, 18)  # s0, aux0, gps_z, baro_z of batch_kernel_inputs
 RESULT_FIELDS = ("horizontal_error_m_at_outage_end", "horizontal_error_m_max_in_outage",
                  "time_s_of_max_in_outage", "north_error_m_at_outage_end",
                  "east_error_m_at_outage_end")
@@ -74,7 +72,7 @@ class Shared:
     ----------
     scenario : the validated scenario.
     ideal : perfect increments, (n, 3).
-    gnss, baro, init : the scenario's fixes, baro readings and initial state (every run).
+    gps, baro, init : the scenario's fixes, baro readings and initial state (every run).
     sigmas : the filter's IMU assumptions: the scenario's IMU with each populated term at its
         population RMS.
     noise_model : the scenario's IMU model with its deterministic terms zeroed (its random
@@ -92,7 +90,7 @@ class Shared:
 
     scenario: Scenario
     ideal: ImuSamples
-    gnss: GnssFixes
+    gps: GpsFixes
     baro: BaroMeasurements
     init: NavState
     sigmas: ImuErrorSigmas
@@ -151,33 +149,28 @@ def prepare(scenario: Scenario, flight: Flight, population: Population, *,
     if use_filter is None:
         use_filter = s.montecarlo.navigator == "filter"
     ideal = ideal_increments(truth, s.imu.rate_hz)
-    gnss = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
+    gps = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
     baro = make_baro(truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = ImuErrorSigmas.from_model(ImuModel.from_config(rms_imu_config(
         s.imu, population))).with_floor(NAVIGATION_GRADE_FLOOR)
     init = initial_state(truth, ideal, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     t0 = float(ideal.time_s[0] - ideal.dt_s[0])
     out_time_s = ideal.time_s[output_indices(ideal.time_s, s.nav.output_hz, t0)]
-    rows, end_row, window = first_outage_rows(out_time_s, gnss)
-    k, a = interpolation_weights(truth.time_s, out_time_s[rows])
-
-    def at_rows(x: np.ndarray) -> np.ndarray:
-        return (1.0 - a) * x[k] + a * x[k + 1]
-
-    lat, lon, alt = at_rows(truth.lat_rad), at_rows(np.unwrap(truth.lon_rad)), at_rows(
-        truth.alt_m)
-    return Shared(scenario=s, ideal=ideal, gnss=gnss, baro=baro, init=init, sigmas=sigmas,
+    rows, end_row, window = first_outage_rows(out_time_s, gps)
+    check_covered(truth, out_time_s[rows])
+    lat, lon, alt = truth.at(out_time_s[rows])[:3]
+    return Shared(scenario=s, ideal=ideal, gps=gps, baro=baro, init=init, sigmas=sigmas,
                   noise_model=_noise_only(ImuModel.from_config(s.imu)),
                   imu_seed=stage_seed(s.seed, "imu"), use_filter=bool(use_filter),
                   out_time_s=out_time_s, rows=rows, end_row=end_row, window_s=window,
                   truth_r_e=stack3(geodetic_to_ecef(lat, lon, alt)), C_en_rows=C_en(lat, lon),
-                  coast=coast_reset(ideal, gnss, s.nav, truth))
+                  coast=coast_reset(ideal, gps, s.nav, truth))
 
 
 def runs_per_batch(shared: Shared, memory_mb: float) -> int:
     """Runs whose IMU samples fit in ``memory_mb`` (the navigator's output rows are per
     thread, not per run: :func:`navigate_and_summarize`)."""
-    per_run = BYTES_PER_DOUBLE * (6 * shared.samples + 6 * len(shared.gnss.time_s)
+    per_run = BYTES_PER_DOUBLE * (6 * shared.samples + 6 * len(shared.gps.time_s)
                                   + shared.rows.size * 6)
     return max(1, int(memory_mb * 1e6 // per_run))
 
@@ -276,13 +269,14 @@ def navigate_and_summarize(shared: Shared, runs: np.ndarray, models: list[ImuMod
         imu = ImuSamples(ideal.time_s, ideal.dt_s, ideal.dtheta_b[None], ideal.dv_b[None])
     else:
         imu, units = batch_imu(shared, runs, models, out), None
-    args = list(batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
-                                    shared.scenario.nav, shared.sigmas,
-                                    use_filter=shared.use_filter, coast=shared.coast))
-    if not np.array_equal(imu.time_s[args[OUT_IDX_ARG]], shared.out_time_s):
+    args = batch_kernel_inputs(imu, [shared.gps], [shared.baro], [shared.init],
+                               shared.scenario.nav, shared.sigmas, use_filter=shared.use_filter,
+                               coast=shared.coast)
+    if not np.array_equal(imu.time_s[args.schedule.out_idx], shared.out_time_s):
         raise ValueError("navigator output times differ from the prepared ones")
-    for i in SHARED_RUN_ARGS:  # the one initial state, GPS and baro draw of every run
-        args[i] = args[i][0]
+    # the one initial state, GPS and baro draw of every run
+    args = args._replace(s0=args.s0[0], aux0=args.aux0[0], gps=args.gps._replace(z=args.gps.z[0]),
+                         baro=args.baro._replace(z=args.baro.z[0]))
     summary = np.empty((len(runs), 5))
     _kernels.navigate_summaries(*args, units, shared.float32_words, shared.rows,
                                 shared.truth_r_e, shared.C_en_rows, shared.end_row,

@@ -4,10 +4,10 @@ and a barometric altimeter.
 
 Interfaces
 ----------
-- :func:`navigate` (imu, gnss, baro, init, config, sigmas) -> :class:`NavSolution`: one IMU
+- :func:`navigate` (imu, gps, baro, init, config, sigmas) -> :class:`NavSolution`: one IMU
   record; output at ``nav.output_hz`` on IMU sample times. ``use_filter=False`` mechanizes
   free-inertial.
-- :func:`navigate_batch` (imu (runs, n, 3), [gnss], [baro], [init], config, sigmas) -> list of
+- :func:`navigate_batch` (imu (runs, n, 3), [gps], [baro], [init], config, sigmas) -> list of
   NavSolution: many realizations over one flight in parallel (numba ``prange`` over runs;
   the per-run kernel :func:`imu_emulator.nav._kernels.navigate_run` allocates nothing inside
   its sample loop).
@@ -19,7 +19,6 @@ Interfaces
   :class:`imu_emulator.imu.ImuModel`): the filter's IMU error assumptions in SI.
 - :func:`make_baro` (truth, baro config, rng) -> :class:`BaroMeasurements`.
 - :func:`mechanize` (imu, init) -> (n, 10) free-inertial states at every sample.
-- :func:`navigation_errors`: estimate minus truth (position N/E/D, velocity, attitude).
 - :func:`correct` (x, P, z, H, R) -> x, P, nu_std: the Joseph-form correction on its own.
 - :mod:`imu_emulator.nav.integrity`: HPL / VPL from the filter's covariance, the MI / HMI /
   unavailable flags of each epoch and the coast availability.
@@ -71,8 +70,8 @@ from imu_emulator.nav.navigator import (
     navigate_batch,
 )
 from imu_emulator.nav.solution import NavSolution
-from imu_emulator.nav.state import NavState, navigation_errors, state_from_truth
+from imu_emulator.nav.state import NavState, state_from_truth
 
 __all__ = ["BaroMeasurements", "ImuErrorSigmas", "NavSolution", "NavState", "correct",
            "initial_covariance", "initial_state", "make_baro", "mechanize", "navigate",
-           "navigate_batch", "navigation_errors", "state_from_truth"]
+           "navigate_batch", "state_from_truth"]

@@ -14,17 +14,36 @@ from scipy.stats import chi2
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import Truth
-from imu_emulator.gnss import GnssFixes
+from imu_emulator.gps import GpsFixes
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.nav import _kernels
 from imu_emulator.nav import _strapdown_kernels as sk
-from imu_emulator.nav._eskf_kernels import AUX_OFFSET, AUX_SIZE
 from imu_emulator.nav.baro import (
     OFFSET_RW_M_PER_SQRT_S,
     VERTICAL_ACCEL_FLOOR_MPS2_PER_SQRT_HZ,
     BaroMeasurements,
 )
 from imu_emulator.nav.imu_errors import ImuErrorSigmas
+from imu_emulator.nav.kernel_io import (
+    BaroEpochs,
+    FilterModel,
+    GpsEpochs,
+    Increments,
+    KernelInputs,
+    NavOutputs,
+    Schedule,
+)
+from imu_emulator.nav.layout import (
+    AUX_BA,
+    AUX_BARO,
+    AUX_BG,
+    AUX_SG,
+    AUX_SIZE,
+    IMU_STATE_COUNTS,
+    NAV,
+    NOMINAL_SIZE,
+    SG,
+)
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.nav.state import (
     ACCEL_BIAS,
@@ -40,7 +59,7 @@ from imu_emulator.nav.state import (
     extra_names,
     state_from_truth,
 )
-from imu_emulator.scenario import FilterConfig, NavConfig
+from imu_emulator.scenario_schema import FilterConfig, NavConfig
 from imu_emulator.units import URAD_TO_RAD
 
 R_FLOOR_M2 = 1e-6  # (1 mm)^2: keeps S positive definite for a noise-free sensor
@@ -171,40 +190,40 @@ class _Packed:
     reset_state: np.ndarray
 
 
-def coast_reset(imu: ImuSamples, gnss: GnssFixes, config: NavConfig, truth: Truth | None
+def coast_reset(imu: ImuSamples, gps: GpsFixes, config: NavConfig, truth: Truth | None
                 ) -> tuple[int, np.ndarray]:
     """(sample, nominal state) of ``nav.coast_start = "truth"``: the first IMU sample ending
     at or after the first outage's start and the true state there; (-1, zeros) for
     ``"filter"`` or a flight without an outage."""
     t0 = float(imu.time_s[0] - imu.dt_s[0])
-    if config.coast_start != "truth" or len(gnss.outages) == 0:
-        return -1, np.zeros(10)
+    if config.coast_start != "truth" or len(gps.outages) == 0:
+        return -1, np.zeros(NOMINAL_SIZE)
     if truth is None:
         raise ValueError("nav.coast_start = 'truth' needs the truth")
-    _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gnss.outages)[:1, 0], t0)
+    _, idx, _ = _epoch_indices(imu.time_s, np.asarray(gps.outages)[:1, 0], t0)
     if idx.size == 0:
-        return -1, np.zeros(10)
+        return -1, np.zeros(NOMINAL_SIZE)
     return int(idx[0]), state_from_truth(truth, float(imu.time_s[idx[0]])).nominal()
 
 
-def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavConfig,
+def _pack(imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements, config: NavConfig,
           sigmas: ImuErrorSigmas, truth: Truth | None) -> _Packed:
     n_imu = config.filter.states
-    if n_imu not in (15, 21, 27):
+    if n_imu not in IMU_STATE_COUNTS:
         raise ScenarioError(f"nav.filter.states = {n_imu}: must be one of 15, 21, 27")
     t0 = float(imu.time_s[0] - imu.dt_s[0])
     q_diag, arw2, vrw2 = process_noise(n_imu, sigmas)
-    gps_keep, gps_idx, gps_tau = _epoch_indices(imu.time_s, gnss.time_s, t0)
+    gps_keep, gps_idx, gps_tau = _epoch_indices(imu.time_s, gps.time_s, t0)
     after_calibration = np.arange(baro.time_s.size) > _calibration_reading(baro, t0)
     baro_keep, baro_idx, baro_tau = _epoch_indices(imu.time_s, np.where(
         after_calibration, baro.time_s, -np.inf), t0)
-    gps_r = np.maximum(np.concatenate([gnss.sigma_r_n, gnss.sigma_v_n])**2, R_FLOOR_M2)
-    reset_idx, reset_state = coast_reset(imu, gnss, config, truth)
+    gps_r = np.maximum(np.concatenate([gps.sigma_r_n, gps.sigma_v_n])**2, R_FLOOR_M2)
+    reset_idx, reset_state = coast_reset(imu, gps, config, truth)
     return _Packed(n_imu=n_imu,
                    P0=initial_covariance(config.filter, sigmas, baro.sigma_m),
                    q_diag=q_diag, arw2=arw2, vrw2=vrw2, gps_keep=gps_keep, gps_idx=gps_idx,
                    gps_tau=gps_tau, gps_r=gps_r,
-                   lever_b=np.asarray(gnss.lever_arm_b, dtype=float), baro_keep=baro_keep,
+                   lever_b=np.asarray(gps.lever_arm_b, dtype=float), baro_keep=baro_keep,
                    baro_idx=baro_idx, baro_tau=baro_tau,
                    baro_r=max(baro.sigma_m**2, R_FLOOR_M2),
                    cov_dt=1.0 / config.filter.covariance_rate_hz,
@@ -213,37 +232,34 @@ def _pack(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, config: NavC
                    reset_idx=reset_idx, reset_state=reset_state)
 
 
-def _gps_z(gnss: GnssFixes, keep: np.ndarray) -> np.ndarray:
-    return np.column_stack([gnss.lat_rad, gnss.lon_rad, gnss.alt_m, gnss.v_n])[keep]
+def _gps_z(gps: GpsFixes, keep: np.ndarray) -> np.ndarray:
+    return np.column_stack([gps.lat_rad, gps.lon_rad, gps.alt_m, gps.v_n])[keep]
 
 
-def _solution(pk: _Packed, imu: ImuSamples, gnss: GnssFixes, out: dict) -> NavSolution:
+def _solution(pk: _Packed, imu: ImuSamples, gps: GpsFixes, out: NavOutputs) -> NavSolution:
     n_imu = pk.n_imu
-    state, aux, p_diag = out["state"], out["aux"], out["P"]
-    sigma = np.sqrt(np.maximum(p_diag, 0.0))
+    state, aux = out.state, out.aux
+    sigma = np.sqrt(np.maximum(out.P, 0.0))
     return NavSolution(
         time_s=imu.time_s[pk.out_idx], lat_rad=state[:, 0], lon_rad=state[:, 1],
         alt_m=state[:, 2], v_n=state[:, 3:6], q_nb=state[:, 6:10], sigma_r_n=sigma[:, R_N],
-        sigma_v_n=sigma[:, V_N], sigma_att_n=sigma[:, PSI], gyro_bias=aux[:, 0:3],
-        sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, 3:6],
-        sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, 6:n_imu - 9],
-        sigma_extra=sigma[:, 15:n_imu], extra_names=extra_names(n_imu),
-        gps_used=out["gps_used"], innovation_time_s=gnss.time_s[pk.gps_keep],
-        innovation_std=out["innov"], gps_applied=out["gps_applied"], cov_r_n=out["cov_r"],
-        baro_offset_m=aux[:, AUX_OFFSET],
+        sigma_v_n=sigma[:, V_N], sigma_att_n=sigma[:, PSI], gyro_bias=aux[:, AUX_BG:AUX_BG + 3],
+        sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, AUX_BA:AUX_BA + 3],
+        sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, AUX_SG:n_imu - NAV],
+        sigma_extra=sigma[:, SG:n_imu], extra_names=extra_names(n_imu),
+        gps_used=out.gps_used, innovation_time_s=gps.time_s[pk.gps_keep],
+        innovation_std=out.innov, gps_applied=out.gps_applied, cov_r_n=out.cov_r,
+        baro_offset_m=aux[:, AUX_BARO],
         sigma_baro_offset_m=sigma[:, n_imu])
 
 
-OUTPUT_KEYS = ("state", "aux", "P", "cov_r", "gps_used", "innov", "gps_applied")
-
-
-def _outputs(pk: _Packed, runs: int, n_gps: int) -> dict:
+def _outputs(pk: _Packed, runs: int, n_gps: int) -> NavOutputs:
     m, n = pk.out_idx.size, pk.n_imu + 1
-    return {"state": np.zeros((runs, m, 10)), "aux": np.zeros((runs, m, AUX_SIZE)),
-            "P": np.zeros((runs, m, n)), "cov_r": np.zeros((runs, m, 3, 3)),
-            "gps_used": np.zeros((runs, m), dtype=np.bool_),
-            "innov": np.full((runs, n_gps, 6), np.nan),
-            "gps_applied": np.zeros((runs, n_gps), dtype=np.bool_)}
+    return NavOutputs(state=np.zeros((runs, m, NOMINAL_SIZE)), aux=np.zeros((runs, m, AUX_SIZE)),
+                      P=np.zeros((runs, m, n)), cov_r=np.zeros((runs, m, 3, 3)),
+                      gps_used=np.zeros((runs, m), dtype=np.bool_),
+                      innov=np.full((runs, n_gps, 6), np.nan),
+                      gps_applied=np.zeros((runs, n_gps), dtype=np.bool_))
 
 
 def _check_imu(imu: ImuSamples, batch: bool) -> None:
@@ -254,7 +270,7 @@ def _check_imu(imu: ImuSamples, batch: bool) -> None:
         raise ValueError("ImuSamples.dt_s must be positive")
 
 
-def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: NavState,
+def navigate(imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements, init: NavState,
              config: NavConfig, sigmas: ImuErrorSigmas, *, use_filter: bool = True,
              truth: Truth | None = None) -> NavSolution:
     """Navigate one IMU record.
@@ -262,7 +278,7 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     Parameters
     ----------
     imu : one realization, (n, 3) increments, sample k covering [t_k - dt_k, t_k].
-    gnss : the fixes that reach the filter (withheld epochs absent).
+    gps : the fixes that reach the filter (withheld epochs absent).
     baro : pressure-altitude readings.
     init : the initial estimate at ``imu.time_s[0] - imu.dt_s[0]`` (:func:`initial_state`).
     config : ``scenario.nav``.
@@ -277,15 +293,15 @@ def navigate(imu: ImuSamples, gnss: GnssFixes, baro: BaroMeasurements, init: Nav
     """
     _check_imu(imu, batch=False)
     return navigate_batch(ImuSamples(imu.time_s, imu.dt_s, imu.dtheta_b[None], imu.dv_b[None]),
-                          [gnss], [baro], [init], config, sigmas, use_filter=use_filter,
+                          [gps], [baro], [init], config, sigmas, use_filter=use_filter,
                           truth=truth)[0]
 
 
-def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def _batch_inputs(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                   init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas,
                   use_filter: bool, truth: Truth | None
-                  ) -> tuple[_Packed, list[GnssFixes], tuple]:
-    """(packed, gnss per run, the kernel arguments before its outputs) of a batch."""
+                  ) -> tuple[_Packed, list[GpsFixes], KernelInputs]:
+    """(packed, gps per run, the kernel's inputs) of a batch."""
     _check_imu(imu, batch=True)
     runs = imu.dtheta_b.shape[0]
 
@@ -294,64 +310,60 @@ def _batch_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasure
             raise ValueError(f"{name}: {len(items)} entries for {runs} runs")
         return items * runs if len(items) == 1 else items
 
-    gnss, baro, init = per_run(gnss, "gnss"), per_run(baro, "baro"), per_run(init, "init")
-    for g, b in zip(gnss, baro, strict=True):
-        if not (np.array_equal(g.time_s, gnss[0].time_s)
+    gps, baro, init = per_run(gps, "gps"), per_run(baro, "baro"), per_run(init, "init")
+    for g, b in zip(gps, baro, strict=True):
+        if not (np.array_equal(g.time_s, gps[0].time_s)
                 and np.array_equal(b.time_s, baro[0].time_s)):
             raise ValueError("navigate_batch: every run needs the same GPS and baro epochs")
-    pk = _pack(imu, gnss[0], baro[0], config, sigmas, truth)
-    gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gnss]).reshape(
+    pk = _pack(imu, gps[0], baro[0], config, sigmas, truth)
+    gps_z = np.ascontiguousarray(np.stack([_gps_z(g, pk.gps_keep) for g in gps]).reshape(
         runs, -1, 6))
     baro_z = np.ascontiguousarray(np.stack([b.pressure_altitude_m[pk.baro_keep] for b in baro]))
-    args = (np.stack([s.nominal() for s in init]), np.stack([s.aux() for s in init]), pk.P0,
-            pk.q_diag, pk.arw2, pk.vrw2, pk.n_imu, use_filter,
-            np.ascontiguousarray(imu.dt_s, dtype=float),
-            np.ascontiguousarray(imu.dtheta_b, dtype=float),
-            np.ascontiguousarray(imu.dv_b, dtype=float), pk.gps_idx, pk.gps_tau, gps_z,
-            pk.gps_r, pk.lever_b, pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r, pk.cov_dt,
-            pk.out_idx, pk.nis_gate, pk.reset_idx, pk.reset_state)
-    return pk, gnss, args
+    args = KernelInputs(
+        s0=np.stack([s.nominal() for s in init]), aux0=np.stack([s.aux() for s in init]),
+        model=FilterModel(pk.P0, pk.q_diag, pk.arw2, pk.vrw2, pk.n_imu, use_filter, pk.cov_dt,
+                          pk.nis_gate),
+        imu=Increments(np.ascontiguousarray(imu.dt_s, dtype=float),
+                       np.ascontiguousarray(imu.dtheta_b, dtype=float),
+                       np.ascontiguousarray(imu.dv_b, dtype=float)),
+        gps=GpsEpochs(pk.gps_idx, pk.gps_tau, gps_z, pk.gps_r, pk.lever_b),
+        baro=BaroEpochs(pk.baro_idx, pk.baro_tau, baro_z, pk.baro_r),
+        schedule=Schedule(pk.out_idx, pk.reset_idx, pk.reset_state))
+    return pk, gps, args
 
 
-RUN_AXIS_ARGS = (0, 1, 9, 10, 13, 18)  # kernel arguments with a leading runs axis
-OUT_IDX_ARG = 21  # position of out_idx among the kernel arguments
-
-
-def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def batch_kernel_inputs(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                         init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                         use_filter: bool = True,
-                        coast: tuple[int, np.ndarray] = (-1, np.zeros(10))) -> tuple:
-    """The arguments of :func:`._kernels.navigate_runs` before its outputs (s0 ..
-    reset_state), for callers that reduce each run's output in their own kernel; as
-    :func:`navigate_batch`, with the coast start's (sample, state) of :func:`coast_reset`
-    given instead of the truth."""
-    args = _batch_inputs(imu, gnss, baro, init, dataclasses.replace(config, coast_start="filter"),
+                        coast: tuple[int, np.ndarray] = (-1, np.zeros(NOMINAL_SIZE))
+                        ) -> KernelInputs:
+    """The inputs of :func:`._kernels.navigate_runs`, for callers that reduce each run's
+    output in their own kernel; as :func:`navigate_batch`, with the coast start's (sample,
+    state) of :func:`coast_reset` given instead of the truth."""
+    args = _batch_inputs(imu, gps, baro, init, dataclasses.replace(config, coast_start="filter"),
                          sigmas, use_filter, None)[2]
-    return (*args[:-2], *coast)
+    return args._replace(schedule=Schedule(args.schedule.out_idx, *coast))
 
 
-def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
+def navigate_batch(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                    init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
                    use_filter: bool = True, truth: Truth | None = None) -> list[NavSolution]:
     """Navigate a batch of realizations over one flight, in parallel (numba ``prange``).
 
-    ``imu`` holds (runs, n, 3) increments; ``gnss``, ``baro`` and ``init`` one entry per run
+    ``imu`` holds (runs, n, 3) increments; ``gps``, ``baro`` and ``init`` one entry per run
     (a single entry is shared by every run). GPS and baro epochs must be the same in every
     run (their values may differ). ``truth`` as :func:`navigate`. Returns one NavSolution per
     run.
     """
-    pk, gnss, args = _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter, truth)
+    pk, gps, args = _batch_inputs(imu, gps, baro, init, config, sigmas, use_filter, truth)
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile
-    kernel = _kernels.navigate_run if runs == 1 else _kernels.navigate_runs
     if runs == 1:
-        args = tuple(a[0] if i in RUN_AXIS_ARGS else a for i, a in enumerate(args))
-        out_args = tuple(out[key][0] for key in OUTPUT_KEYS)
+        _kernels.navigate_run(*args.run(0), NavOutputs(*(field[0] for field in out)))
     else:
-        out_args = tuple(out[key] for key in OUTPUT_KEYS)
-    kernel(*args, *out_args)
-    return [_solution(pk, imu, gnss[r], {k: v[r] for k, v in out.items()})
+        _kernels.navigate_runs(*args, out)
+    return [_solution(pk, imu, gps[r], NavOutputs(*(field[r] for field in out)))
             for r in range(runs)]
 
 
@@ -364,7 +376,7 @@ def mechanize(imu: ImuSamples, init: NavState) -> np.ndarray:
         Row k: [lat_rad, lon_rad, alt_m, v_N, v_E, v_D, q_nb] at ``imu.time_s[k]``.
     """
     _check_imu(imu, batch=False)
-    out = np.empty((len(imu), 10))
+    out = np.empty((len(imu), NOMINAL_SIZE))
     sk.free_inertial(init.nominal(), np.ascontiguousarray(imu.dtheta_b, dtype=float),
                      np.ascontiguousarray(imu.dv_b, dtype=float),
                      np.ascontiguousarray(imu.dt_s, dtype=float), out)

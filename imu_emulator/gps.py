@@ -18,13 +18,13 @@ from imu_emulator import earth
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.rotations import quat_to_dcm_stack
-from imu_emulator.scenario import OUTAGE_EVENTS as NAMED_EVENTS
-from imu_emulator.scenario import GpsConfig, GpsFaultConfig, OutageWindow
+from imu_emulator.scenario_schema import OUTAGE_EVENTS as NAMED_EVENTS
+from imu_emulator.scenario_schema import GpsConfig, GpsFaultConfig, OutageWindow
 from imu_emulator.units import DEG_TO_RAD
 
 
 @dataclass(frozen=True)
-class GnssFixes:
+class GpsFixes:
     """Fixes that reach the filter (withheld epochs are absent).
 
     Attributes
@@ -123,36 +123,6 @@ def withheld(time_s: np.ndarray, outages: np.ndarray) -> np.ndarray:
     return inside.any(axis=1)
 
 
-def truth_at(truth: Truth, time_s: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Truth interpolated at ``time_s`` (linear between rows; quaternions sign-aligned row to
-    row, blended, then normalised: exact at the rows, O(w dt)^2 between them).
-
-    Only the two rows around each time are read: ``np.interp`` on them gives the values it
-    gives on all rows (the same bracketing rows, the same formula), at O(k) instead of O(n).
-
-    Returns lat_rad (k,), lon_rad (k,), alt_m (k,), v_n (k, 3), q_nb (k, 4), w_ib_b (k, 3).
-    """
-    t = truth.time_s
-    last = t.shape[0] - 1
-    below = np.clip(np.searchsorted(t, time_s, "right") - 1, 0, max(last - 1, 0))
-    rows = np.union1d(below, np.minimum(below + 1, last))
-    t_rows = t[rows]
-
-    def lerp(column: np.ndarray) -> np.ndarray:
-        return np.stack([np.interp(time_s, t_rows, c) for c in column.T], axis=-1)
-
-    # align each row with the one before it where they are neighbours in the truth; the
-    # Truth contract keeps q_nb sign-continuous, so these factors are 1 for a flown truth
-    q_rows = truth.q_nb[rows]
-    flips = np.where(np.diff(rows) == 1, np.sign(np.sum(q_rows[1:] * q_rows[:-1], axis=1)), 1.0)
-    q = lerp(q_rows * np.concatenate([[1.0], np.cumprod(flips)])[:, None])
-    q /= np.linalg.norm(q, axis=1)[:, None]
-    return (np.interp(time_s, t_rows, truth.lat_rad[rows]),
-            np.interp(time_s, t_rows, truth.lon_rad[rows]),
-            np.interp(time_s, t_rows, truth.alt_m[rows]), lerp(truth.v_n[rows]), q,
-            lerp(truth.w_ib_b[rows]))
-
-
 def antenna_position_velocity(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,
                               v_n: np.ndarray, q_nb: np.ndarray, w_ib_b: np.ndarray,
                               lever_arm_b: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -200,15 +170,15 @@ def fix_times(truth: Truth, rate_hz: float) -> np.ndarray:
     return np.arange(first, last + 1.0) / rate_hz
 
 
-def first_outage_rows(time_s: np.ndarray, gnss: GnssFixes
+def first_outage_rows(time_s: np.ndarray, gps: GpsFixes
                       ) -> tuple[np.ndarray, int, np.ndarray]:
     """The coast a run is judged on: the rows of ``time_s`` (navigation output times) inside
     the first GPS outage (the whole record if GPS is never withheld), the position in those
     rows of the last one at or before the outage end, and the (2,) window [start, end], s."""
-    if len(gnss.outages) == 0:
+    if len(gps.outages) == 0:
         start, end = float(time_s[0]), float(time_s[-1])
     else:
-        start, end = (float(x) for x in gnss.outages[0])
+        start, end = (float(x) for x in gps.outages[0])
     rows = np.flatnonzero((time_s >= start) & (time_s <= end))
     if rows.size == 0:
         raise ScenarioError(f"gps.outage: the window [{start:.1f}, {end:.1f}] s holds no "
@@ -218,7 +188,7 @@ def first_outage_rows(time_s: np.ndarray, gnss: GnssFixes
 
 
 def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
-               rng: np.random.Generator) -> GnssFixes:
+               rng: np.random.Generator) -> GpsFixes:
     """GPS fixes of the antenna at ``gps.rate_hz`` with white noise, outside the outages.
 
     Parameters
@@ -226,17 +196,17 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
     truth : the flown truth (IMU at the centre of gravity).
     events : flight events the outage windows refer to.
     config : ``scenario.gps``.
-    rng : the GNSS stage's generator; noise for all epochs is drawn in one call.
+    rng : the GPS stage's generator; noise for all epochs is drawn in one call.
 
     Returns
     -------
-    GnssFixes
+    GpsFixes
         Only the epochs outside every outage window.
     """
     outages = resolve_outages(events, config.outage)
     t = fix_times(truth, config.rate_hz)
     lever_arm_b = np.asarray(config.lever_arm_m, dtype=float)
-    lat, lon, alt, v_n, q_nb, w_ib_b = truth_at(truth, t)
+    lat, lon, alt, v_n, q_nb, w_ib_b = truth.at(t)
     lat, lon, alt, v_n = antenna_position_velocity(lat, lon, alt, v_n, q_nb, w_ib_b,
                                                    lever_arm_b)
     sigma_r_n = np.array([config.position_sigma_m, config.position_sigma_m,
@@ -247,6 +217,6 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
                                     + fault_offset_n(t, config.fault))
     v_n = v_n + noise[:, 3:] * sigma_v_n
     keep = ~withheld(t, outages)
-    return GnssFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],
+    return GpsFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],
                      v_n=v_n[keep], sigma_r_n=sigma_r_n, sigma_v_n=sigma_v_n,
                      lever_arm_b=lever_arm_b, outages=outages)
