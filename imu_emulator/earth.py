@@ -8,6 +8,9 @@ References: Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Na
 Systems*, 2nd ed. (2013), ch. 2; NIMA TR8350.2 (WGS-84) ch. 3-4.
 """
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 from numba import njit
 
@@ -152,3 +155,19 @@ def C_en(lat_rad: np.ndarray, lon_rad: np.ndarray) -> np.ndarray:
 def stack3(components: tuple) -> np.ndarray:
     """Stack a (north, east, down)-style component tuple into an (..., 3) array."""
     return np.stack(np.broadcast_arrays(*components), axis=-1)
+
+
+@contextmanager
+def interpreted() -> Iterator[None]:
+    """Inside the block, this module's compiled functions are their Python bodies (numba's
+    ``py_func``), calling one another as Python: for the flight's few scalar calls before and
+    around JSBSim, which then start no JIT runtime (its first dispatch costs 0.5-1 s:
+    runtime initialisation and cache loads, measured). Main thread only; the kernels of other
+    modules keep the compiled functions they were built with."""
+    module = globals()
+    compiled = {name: f for name, f in module.items() if hasattr(f, "py_func")}
+    module.update({name: f.py_func for name, f in compiled.items()})
+    try:
+        yield
+    finally:
+        module.update(compiled)

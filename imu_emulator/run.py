@@ -12,6 +12,7 @@ the previous ``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``n
 """
 
 import json
+import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -23,9 +24,12 @@ from imu_emulator import scenario as scenario_io
 from imu_emulator import stopping
 from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.errors import LogWriteError
-from imu_emulator.flight import Flight, Truth, flight_summary, fly
+from imu_emulator.flight import Flight, flight_summary
 from imu_emulator.flight.approach import approach_path_ne
+from imu_emulator.flight.session import Flown, RowPart, TruthAssembly
 from imu_emulator.flight.truth import FlightEvent
+from imu_emulator.flying_process import concurrent as has_second_core
+from imu_emulator.flying_process import fly_rows_in_child, fly_with_bar
 from imu_emulator.gnss import GnssFixes, first_outage_rows, known_outage_bounds, make_fixes
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
 from imu_emulator.nav.baro import make_baro
@@ -39,7 +43,6 @@ from imu_emulator.nav.integrity import (
 )
 from imu_emulator.nav.navigator import initial_state, navigate, nis_gate
 from imu_emulator.nav.solution import NavSolution
-from imu_emulator.progress import Stage, shown
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
 from imu_emulator.run_files import RunFiles
 from imu_emulator.scenario import Scenario
@@ -63,23 +66,56 @@ class RunResult:
     error: str | None = None
     write_failure: str | None = None
     timing: dict = field(default_factory=dict)
+    timeline: dict = field(default_factory=dict)
 
 
 class _Clock:
-    """Wall time per stage, for the summary's ``timing`` block."""
+    """Wall time per stage, for the summary's ``timing`` block: seconds per kind of work
+    (``jsbsim_s``, ``imu_s``, ``nav_s``, ``record_s``, ``wall_s``) and the ``timeline``, when
+    each stage started and ended relative to the first JSBSim step (``time.monotonic()``, one
+    clock for the flying process and this one)."""
 
     def __init__(self, timing: dict) -> None:
         self.timing = timing
-        self.start = time.perf_counter()
+        self.start = time.monotonic()
+        self.spans: dict[str, list[float]] = {"run": [self.start, self.start]}
+        self.first_step_s = math.nan
 
-    def lap(self, key: str, since: float) -> float:
-        now = time.perf_counter()
+    def lap(self, key: str, since: float, stage: str | None = None) -> float:
+        now = time.monotonic()
         self.timing[key] = self.timing.get(key, 0.0) + now - since
+        if stage is not None:
+            self.span(stage, since, now)
         return now
 
+    def span(self, stage: str, start: float, end: float | None = None) -> None:
+        """Widen ``stage``'s interval to hold [start, end] (end: now)."""
+        end = time.monotonic() if end is None else end
+        first, last = self.spans.setdefault(stage, [start, end])
+        self.spans[stage] = [min(first, start), max(last, end)]
 
-def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResult:
+    def flight(self, flown: Flown, *, since: float) -> None:
+        """The flying side's stages, the flight started at ``since``: ``prepare`` (JSBSim
+        loaded, the plan, the trim) up to the first step, then ``jsbsim`` up to the last."""
+        self.first_step_s = flown.first_step_s
+        self.span("prepare", since, flown.first_step_s)
+        self.span("jsbsim", flown.first_step_s, flown.last_step_s)
+
+    def timeline(self) -> dict[str, list[float]]:
+        self.span("run", self.start)
+        zero = self.first_step_s if math.isfinite(self.first_step_s) else self.start
+        return {stage: [round(first - zero, 4), round(last - zero, 4)]
+                for stage, (first, last) in self.spans.items()
+                if math.isfinite(first + last)}
+
+
+def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
+            concurrent: bool | None = None) -> RunResult:
     """Run every stage of a validated scenario, writing the log as they go.
+
+    The flight runs in a process of its own (:mod:`imu_emulator.flying_process`) when
+    ``concurrent`` (default: when a second core is there), so the truth assembly and the log
+    work beside JSBSim; in this process otherwise. Both give the same log byte for byte.
 
     Ctrl-C (or a :class:`~imu_emulator.stopping.Stopped` signal) at any stage ends the run with
     ``result.error`` ``"interrupted"`` (``"terminated"``) and a closed log ending in that
@@ -88,6 +124,7 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResul
     """
     result = RunResult(s, mcap_path)
     clock = _Clock(result.timing)
+    concurrent = has_second_core() if concurrent is None else concurrent
     t = clock.start
     try:
         with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,
@@ -97,18 +134,19 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False) -> RunResul
                        fix_hz=s.record.fix_hz) as log:
             try:
                 with np.errstate(over="ignore", invalid="ignore"):  # non-finite: diverged
-                    _run_stages(s, log, result, clock, progress)
+                    _run_stages(s, log, result, clock, progress, concurrent)
             except KeyboardInterrupt as exc:
                 if result.error is None:
                     log.write_error(stopping.reason_of(exc))
                 result.error = stopping.reason_of(exc)
-            t = time.perf_counter()
+            t = time.monotonic()
     except LogWriteError as exc:
         result.error, result.write_failure = "write_failed", str(exc)
     except KeyboardInterrupt as exc:  # while the log opened or closed (it is closed)
         result.error = result.error or stopping.reason_of(exc)
-    clock.lap("record_s", t)  # closing finishes the chunks compressed in the background
-    result.timing["wall_s"] = time.perf_counter() - clock.start
+    clock.lap("record_s", t, "close")  # closing finishes the chunks compressed in the background
+    result.timing["wall_s"] = time.monotonic() - clock.start
+    result.timeline = clock.timeline()
     return result
 
 
@@ -130,46 +168,52 @@ def _diverged(log: LogWriter, result: RunResult, time_s: float | None) -> bool:
 
 
 def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
-                progress: bool) -> None:
-    flown: list[FlightEvent] = []
+                progress: bool, concurrent: bool) -> None:
+    flown_events: list[FlightEvent] = []
+    assembly = TruthAssembly(1.0 / s.flight.rate_hz, s.epoch_utc)
 
-    def record(part: Truth | None, events: tuple[FlightEvent, ...]) -> None:
-        start = time.perf_counter()
+    def record(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
+        start = time.monotonic()
+        part = assembly.add(rows)
         if part is not None:
             log.write_truth(part, truth_hz=s.record.truth_hz)
-        flown.extend(events)
+        flown_events.extend(events)
         # one time-ordered /events batch per part: the flight's events (the last part's end
         # with error:<reason> on a fault) and the GPS outage bounds they have fixed so far
-        log.write_events(events, outages=known_outage_bounds(tuple(flown), s.gps.outage))
-        clock.lap("record_s", start)
+        log.write_events(events, outages=known_outage_bounds(tuple(flown_events), s.gps.outage))
+        clock.lap("record_s", start, "truth_log")
 
-    t = time.perf_counter()
-    with Stage("flight", "sim s", show=progress and shown()) as flight_bar:
-        result.flight = flight = fly(s, progress=flight_bar, stream=record)
+    t = time.monotonic()
+    flown = (fly_rows_in_child if concurrent else fly_with_bar)(s, progress, record)
+    clock.flight(flown, since=t)
     t = clock.lap("jsbsim_s", t)
-    result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0)  # logged while flying
+    if not concurrent:  # logged while flying, in turn with JSBSim
+        result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0)
+    result.flight = flight = Flight(truth=assembly.truth(), events=flown.events,
+                                    hold=flown.hold, error=flown.error, path=flown.path,
+                                    vertical=flown.vertical)
     if flight.error is not None:
         result.error = flight.error
         return
     result.gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
-    t = clock.lap("nav_s", t)
+    t = clock.lap("nav_s", t, "gnss")
 
     model = ImuModel.from_config(s.imu)
     result.imu = imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model,
                                stage_seed(s.seed, "imu"))
-    t = clock.lap("imu_s", t)
+    t = clock.lap("imu_s", t, "imu")
     stopping.check()
     if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
         return
     log.write_imu(imu, model)
-    t = clock.lap("record_s", t)
+    t = clock.lap("record_s", t, "imu_log")
 
     gnss = result.gnss
     baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
     sigmas = assumed_sigmas(s)
     init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
     result.nav = nav = navigate(imu, gnss, baro, init, s.nav, sigmas, truth=flight.truth)
-    t = clock.lap("nav_s", t)
+    t = clock.lap("nav_s", t, "nav")
     stopping.check()
     log.write_gps(gnss)
     rows = [v for k, v in vars(nav).items() if not k.startswith("innovation")
@@ -191,7 +235,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
         integrity_risk=c.integrity_risk, hal_m=c.hal_m, val_m=c.val_m)
     rejected = nav.innovation_time_s[~nav.gps_applied]
     log.write_integrity(result.integrity, [(t_fix, "gps_innovation") for t_fix in rejected])
-    clock.lap("record_s", t)
+    clock.lap("record_s", t, "nav_log")
     _diverged(log, result, _first_non_finite_s(err.time_s, list(vars(err).values())))
 
 
@@ -267,7 +311,8 @@ def summary(result: RunResult) -> dict:
         "flight": flight_summary(result.flight) if result.flight is not None else {},
         "nav": nav_summary(result),
         "integrity": integrity_summary(result),
-        "timing": {k: round(v, 4) for k, v in result.timing.items()},
+        "timing": {**{k: round(v, 4) for k, v in result.timing.items()},
+                   "timeline": result.timeline},
     }
 
 

@@ -14,6 +14,7 @@ the aircraft cannot be trimmed).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -207,44 +208,110 @@ class _LocalPlane:
                 psi)
 
 
-class _TruthParts:
-    """The recorded rows assembled into consecutive Truth parts while the flight goes on.
+@dataclass(frozen=True)
+class RowPart:
+    """Recorded rows ``first_row, first_row + 1, ...`` (``fast``, a copy) and the slow samples
+    that bracket them (``slow``): what :func:`assemble_truth` needs for them, numbers only, so
+    the flying side hands them over without assembling (no numba there)."""
+
+    fast: np.ndarray
+    slow: np.ndarray
+    first_row: int
+
+
+class _RowParts:
+    """The recorded rows cut into consecutive parts while the flight goes on.
 
     A part ends before the latest finite slow sample (the interpolation of the rows below it
     is final) or, at the end, with the last row; a non-finite row ends it and every later
-    part. Quaternion signs continue from the previous part, so the parts joined are the Truth
-    :func:`assemble_truth` gives for the whole table, bit for bit.
+    part.
     """
 
-    def __init__(self, recorder: TruthRecorder, dt_s: float, epoch_utc: str) -> None:
-        self._recorder, self._dt_s, self._epoch_utc = recorder, dt_s, epoch_utc
-        self.parts: list[Truth] = []
+    def __init__(self, recorder: TruthRecorder) -> None:
+        self._recorder = recorder
         self.rows = 0
         self.finite = True
 
-    def next(self, *, last: bool) -> Truth | None:
-        """The part after the previous one (None when there is no new row)."""
+    def next(self, *, last: bool) -> RowPart | None:
+        """The rows after the previous part's (None when there is no new row)."""
         if not self.finite:
             return None
         fast, slow = self._recorder.tables()
         slow = slow[np.isfinite(slow).all(axis=1)]
         end = fast.shape[0] if last else int(slow[-1, 0]) if len(slow) else 0
-        rows = fast[self.rows:end]  # views of the recorder's buffers: gone on return,
+        rows = fast[self.rows:end]  # views of the recorder's buffers: gone on return
         ok = np.isfinite(rows).all(axis=1)
         if not ok.all():  # one pass over the table; rows only when needed
             rows, self.finite = rows[: int(np.argmin(ok))], False
         if rows.shape[0] == 0:
             return None
-        part = assemble_truth(rows, slow, self._dt_s, self._epoch_utc,  # before they grow
-                              first_row=self.rows)
+        # np.interp at a row reads only the two samples around it (or the end one outside)
+        lo = max(int(np.searchsorted(slow[:, 0], self.rows, side="right")) - 1, 0)
+        hi = int(np.searchsorted(slow[:, 0], self.rows + rows.shape[0] - 1, side="left")) + 1
+        part = RowPart(fast=rows.copy(), slow=slow[lo:hi].copy(), first_row=self.rows)
+        self.rows += rows.shape[0]
+        return part
+
+
+class TruthAssembly:
+    """Truth parts assembled from consecutive :class:`RowPart`: quaternion signs continue from
+    the previous part, so the parts joined are the Truth :func:`assemble_truth` gives for the
+    whole table, bit for bit."""
+
+    def __init__(self, dt_s: float, epoch_utc: str) -> None:
+        self._dt_s, self._epoch_utc = dt_s, epoch_utc
+        self.parts: list[Truth] = []
+
+    def add(self, rows: RowPart | None) -> Truth | None:
+        if rows is None:
+            return None
+        part = assemble_truth(rows.fast, rows.slow, self._dt_s, self._epoch_utc,
+                              first_row=rows.first_row)
         if self.parts:
             previous = self.parts[-1]
             for q, q_previous in ((part.q_nb, previous.q_nb), (part.q_ib, previous.q_ib)):
                 if float(q[0] @ q_previous[-1]) < 0.0:
                     q *= -1.0
         self.parts.append(part)
-        self.rows += rows.shape[0]
         return part
+
+    def truth(self) -> Truth:
+        return join_truth(self.parts)
+
+
+class _TruthParts:
+    """Consecutive Truth parts of the recorded rows (:class:`_RowParts` assembled by
+    :class:`TruthAssembly`) while the flight goes on."""
+
+    def __init__(self, recorder: TruthRecorder, dt_s: float, epoch_utc: str) -> None:
+        self._rows, self._assembly = _RowParts(recorder), TruthAssembly(dt_s, epoch_utc)
+        self.parts = self._assembly.parts
+
+    def next(self, *, last: bool) -> Truth | None:
+        """The part after the previous one (None when there is no new row)."""
+        return self._assembly.add(self._rows.next(last=last))
+
+
+@dataclass(frozen=True)
+class Flown:
+    """What :func:`fly_rows` flew, its truth aside (handed over part by part).
+
+    Attributes
+    ----------
+    events, hold, error, path, vertical : as :class:`Flight`.
+    rows : recorded rows handed over.
+    first_step_s, last_step_s : ``time.monotonic()`` at the first JSBSim step and after the
+        last (the run's timeline; NaN if JSBSim never stepped).
+    """
+
+    events: tuple[FlightEvent, ...]
+    hold: HoldGeometry
+    error: str | None
+    path: Path | None
+    vertical: VerticalPath | None
+    rows: int
+    first_step_s: float
+    last_step_s: float
 
 
 def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = None,
@@ -264,33 +331,54 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
     -------
     Flight, truncated at an in-flight fault or Ctrl-C (``error`` set) rather than raised.
     """
-    fdm, settings, plan = prepare(scenario)
+    assembly = TruthAssembly(1.0 / scenario.flight.rate_hz, scenario.epoch_utc)
+
+    def assemble(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
+        part = assembly.add(rows)
+        if stream is not None:
+            stream(part, events)
+
+    flown = fly_rows(scenario, progress, assemble)
+    return Flight(truth=assembly.truth(), events=flown.events, hold=flown.hold,
+                  error=flown.error, path=flown.path, vertical=flown.vertical)
+
+
+def fly_rows(scenario: Scenario, progress: Callable[[float, float], None] | None,
+             stream: Callable[[RowPart | None, tuple[FlightEvent, ...]], None]) -> Flown:
+    """:func:`fly`, handing the recorded rows to ``stream`` unassembled (as :func:`fly` hands
+    its truth parts). Planning and the flight loop call no numba function: the few scalar
+    Earth functions they need run interpreted (:func:`imu_emulator.earth.interpreted`), so a
+    flying process pays no JIT start-up."""
+    with earth.interpreted():
+        fdm, settings, plan = prepare(scenario)
+        g = earth.gravity_n(plan.hold.fix_lat_rad, plan.hold.fix_alt_m)[2]
+        plane = _LocalPlane(fdm, plan.hold)
     gains, _ = _guidance_gains(settings)
-    g = earth.gravity_n(plan.hold.fix_lat_rad, plan.hold.fix_alt_m)[2]
     lnav = Lnav(plan.path, gains, g)
     faults = _Faults(fdm, settings, scenario)
-    plane = _LocalPlane(fdm, plan.hold)
     roll_cmd = property_nodes(fdm, ("ap/roll-cmd-rad",))[0]
     vnav = approach_vnav(fdm, scenario, plan.path)
     steps = max(1, round(scenario.flight.rate_hz / scenario_schema.GUIDANCE_HZ))
     dt = 1.0 / scenario.flight.rate_hz
     expected_s = plan.path.length_m / plan.tas_mps
     recorder = TruthRecorder(fdm, expected_rows=round(1.1 * expected_s / dt))
-    parts = _TruthParts(recorder, dt, scenario.epoch_utc)
+    parts = _RowParts(recorder)
     sent = 0  # events handed to stream
 
-    def hand_over(part: Truth | None, last_events: tuple[FlightEvent, ...] = ()) -> None:
+    def hand_over(part: RowPart | None, last_events: tuple[FlightEvent, ...] = ()) -> None:
         nonlocal sent
         events, sent = (*lnav.events[sent:], *last_events), len(lnav.events)
-        if stream is not None:  # counted as sent first: a Ctrl-C inside sends nothing twice
-            stream(part, events)
+        stream(part, events)  # counted as sent first: a Ctrl-C inside sends nothing twice
 
     error = None
     next_report = 0.0
     updates_per_part, updates = max(1, round(STREAM_S * scenario_schema.GUIDANCE_HZ)), 0
+    first_step_s = math.nan
     try:
         while not lnav.done:
             check_stop()  # SIGTERM or Ctrl-C noted by the run (imu_emulator.stopping)
+            if updates == 0:
+                first_step_s = time.monotonic()
             recorder.advance(steps)
             t = recorder.rows() * dt  # the state after the latest step
             state = plane.state()
@@ -310,14 +398,15 @@ def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = No
         error = reason_of(exc)
     except jsbsim.BaseError:
         error = "jsbsim"
+    last_step_s = math.nan if math.isnan(first_step_s) else time.monotonic()
     recorder.finish()
     last = parts.next(last=True)
-    if not parts.parts:
+    if parts.rows == 0:
         raise FlightError(f"{scenario.name}: JSBSim produced no finite state")
     if not parts.finite and error is None:
         error = "diverged"  # a non-finite value outside the state the faults check
     errors = (FlightEvent((parts.rows - 1) * dt, f"error:{error}"),) if error else ()
     hand_over(last, errors)
-    return Flight(truth=join_truth(parts.parts), events=(*lnav.events, *errors),
-                  hold=plan.hold, error=error, path=plan.path,
-                  vertical=vnav.profile if vnav is not None else None)
+    return Flown(events=(*lnav.events, *errors), hold=plan.hold, error=error, path=plan.path,
+                 vertical=vnav.profile if vnav is not None else None, rows=parts.rows,
+                 first_step_s=first_step_s, last_step_s=last_step_s)
