@@ -1,10 +1,13 @@
 """End-to-end wall time of ``imu-emulator run`` on the default scenario (a whole process,
 imports and numba cache loads included) against stepping the same JSBSim model bare for the
-same simulated time, in this process; plus the log's size per flight hour.
+same simulated time, in this process; the stages' timeline of the last run (seconds from the
+first JSBSim step: the flight flies in its own process while this one logs); the log's size per
+flight hour. ``--fresh`` adds one run with numba compiling from nothing (``NUMBA_CACHE_DIR``
+an empty folder), as on a fresh clone.
 
-Targets: ratio <= 2.0 (stretch 1.3); log <= 30 MB per flight hour at 100 Hz.
+Targets: ratio <= 1.5 (goal 1.3); log <= 30 MB per flight hour at 100 Hz.
 
-    .venv/bin/python bench/bench_run.py [--repeat N]
+    .venv/bin/python bench/bench_run.py [--repeat N] [--fresh]
 """
 
 import argparse
@@ -21,18 +24,26 @@ from bench_flight import DEFAULT, bare
 from imu_emulator import scenario
 
 
-def time_run(out: Path) -> float:
+def time_run(out: Path, env: dict | None = None) -> float:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "imu_emulator.cli", "run", str(DEFAULT), "--out",
-                    str(out), "--quiet"], check=True, stdout=subprocess.DEVNULL)
+                    str(out), "--quiet"], check=True, stdout=subprocess.DEVNULL, env=env)
     return time.perf_counter() - t0
+
+
+def load_average() -> str:
+    return (f"{Path('/proc/loadavg').read_text().strip()}  ({os.cpu_count()} cores; a busy "
+            "machine inflates the ratio)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--fresh", action="store_true",
+                        help="also time one run with an empty numba cache")
     args = parser.parse_args()
     sc = scenario.load(DEFAULT)
+    print(f"load average before:    {load_average()}")
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
         run_s, bare_s = [], []
@@ -42,17 +53,29 @@ def main() -> None:
             steps = round(doc["flight"]["sim_time_s"] * sc.flight.rate_hz) + 1
             bare_s.append(bare(sc, steps)[0])
         size_mb = (out / "default.mcap").stat().st_size / 1e6
+        if args.fresh:
+            cache = out / "empty-numba-cache"
+            cache.mkdir()
+            fresh_s = time_run(out, {**os.environ, "NUMBA_CACHE_DIR": str(cache)})
     best_run, best_bare = min(run_s), min(bare_s)
     hours = doc["flight"]["sim_time_s"] / 3600.0
     timing = doc["timing"]
+    timeline = timing.pop("timeline")
     print(f"imu-emulator run {DEFAULT.name} ({doc['flight']['sim_time_s']:.0f} s simulated)")
     print(f"  whole process:        {best_run:6.2f} s wall (best of {args.repeat})")
     print("  stages (last run):    " + ", ".join(f"{k} {v:.2f}" for k, v in timing.items()))
+    print("  timeline (last run, s from the first JSBSim step):")
+    for stage, (start, end) in timeline.items():
+        print(f"    {stage:<10} {start:7.2f} .. {end:7.2f}")
+    tail = timeline["run"][1] - timeline["jsbsim"][1]
+    print(f"  after the last JSBSim step: {tail:.2f} s; truth logged while flying: "
+          f"{timeline['truth_log'][1] - timeline['truth_log'][0]:.2f} s span")
     print(f"  bare fdm.run() loop:  {best_bare:6.2f} s wall for {steps} steps")
-    print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 2.0, stretch 1.3)")
+    print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
+    if args.fresh:
+        print(f"  fresh numba cache:    {fresh_s:6.2f} s wall = {fresh_s / best_bare:.2f} x bare")
     print(f"  log: {size_mb:.1f} MB = {size_mb / hours:.1f} MB per flight hour (target <= 30)")
-    print(f"  load average after:   {Path('/proc/loadavg').read_text().strip()}  ({os.cpu_count()} "
-          "cores; a busy machine inflates the ratio)")
+    print(f"  load average after:   {load_average()}")
 
 
 if __name__ == "__main__":
