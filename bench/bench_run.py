@@ -2,12 +2,14 @@
 imports and numba cache loads included) against stepping the same JSBSim model bare for the
 same simulated time, in this process; the stages' timeline of the last run (seconds from the
 first JSBSim step: the flight flies in its own process while this one logs); the log's size per
-flight hour. ``--fresh`` adds one run with numba compiling from nothing (``NUMBA_CACHE_DIR``
+flight hour. ``--paths`` adds the run in this process through both paths, alternated (the flight
+in its own process against in turn with the log in this one: what the overlap gains under the
+same load). ``--fresh`` adds one run with numba compiling from nothing (``NUMBA_CACHE_DIR``
 an empty folder), as on a fresh clone.
 
 Targets: ratio <= 1.5 (goal 1.3); log <= 30 MB per flight hour at 100 Hz.
 
-    .venv/bin/python bench/bench_run.py [--repeat N] [--fresh]
+    .venv/bin/python bench/bench_run.py [--repeat N] [--paths] [--fresh]
 """
 
 import argparse
@@ -22,6 +24,7 @@ from pathlib import Path
 from bench_flight import DEFAULT, bare
 
 from imu_emulator import scenario
+from imu_emulator.run import execute
 
 
 def time_run(out: Path, env: dict | None = None) -> float:
@@ -39,6 +42,8 @@ def load_average() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--paths", action="store_true",
+                        help="also time execute() in this process through both paths")
     parser.add_argument("--fresh", action="store_true",
                         help="also time one run with an empty numba cache")
     args = parser.parse_args()
@@ -53,6 +58,11 @@ def main() -> None:
             steps = round(doc["flight"]["sim_time_s"] * sc.flight.rate_hz) + 1
             bare_s.append(bare(sc, steps)[0])
         size_mb = (out / "default.mcap").stat().st_size / 1e6
+        paths: dict[bool, list[float]] = {True: [], False: []}
+        for _ in range(args.repeat if args.paths else 0):
+            for concurrent in (True, False):
+                paths[concurrent].append(
+                    execute(sc, out / "paths.mcap", concurrent=concurrent).timing["wall_s"])
         if args.fresh:
             cache = out / "empty-numba-cache"
             cache.mkdir()
@@ -72,6 +82,10 @@ def main() -> None:
           f"{timeline['truth_log'][1] - timeline['truth_log'][0]:.2f} s span")
     print(f"  bare fdm.run() loop:  {best_bare:6.2f} s wall for {steps} steps")
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
+    if args.paths:
+        piped, serial = min(paths[True]), min(paths[False])
+        print(f"  execute() in-process: flight in its own process {piped:.2f} s, in turn "
+              f"{serial:.2f} s (best of {args.repeat}): {piped / serial:.2f}")
     if args.fresh:
         print(f"  fresh numba cache:    {fresh_s:6.2f} s wall = {fresh_s / best_bare:.2f} x bare")
     print(f"  log: {size_mb:.1f} MB = {size_mb / hours:.1f} MB per flight hour (target <= 30)")

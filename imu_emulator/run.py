@@ -15,7 +15,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,9 @@ from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.flying_process import concurrent as has_second_core
 from imu_emulator.flying_process import fly_rows_in_child, fly_with_bar
 from imu_emulator.gnss import GnssFixes, first_outage_rows, known_outage_bounds, make_fixes
-from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
+from imu_emulator.imu import ImuModel, ImuSamples
+from imu_emulator.imu.increments import IncrementStream
+from imu_emulator.imu.measurement import MeasurementStream
 from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, ImuErrorSigmas
 from imu_emulator.nav.integrity import (
@@ -171,12 +173,21 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
                 progress: bool, concurrent: bool) -> None:
     flown_events: list[FlightEvent] = []
     assembly = TruthAssembly(1.0 / s.flight.rate_hz, s.epoch_utc)
+    model = ImuModel.from_config(s.imu)
+    ideal, imu_stream = IncrementStream(s.imu.rate_hz), MeasurementStream(
+        model, stage_seed(s.seed, "imu"))
+    imu_parts: list[ImuSamples] = []
 
     def record(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
         start = time.monotonic()
         part = assembly.add(rows)
         if part is not None:
             log.write_truth(part, truth_hz=s.record.truth_hz)
+            t_imu = clock.lap("record_s", start, "truth_log")
+            increments = ideal.add(part)  # the IMU as the flight goes (the same numbers)
+            if increments is not None:
+                imu_parts.append(imu_stream.add(increments))
+            start = clock.lap("imu_s", t_imu, "imu")
         flown_events.extend(events)
         # one time-ordered /events batch per part: the flight's events (the last part's end
         # with error:<reason> on a fault) and the GPS outage bounds they have fixed so far
@@ -187,8 +198,9 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     flown = (fly_rows_in_child if concurrent else fly_with_bar)(s, progress, record)
     clock.flight(flown, since=t)
     t = clock.lap("jsbsim_s", t)
-    if not concurrent:  # logged while flying, in turn with JSBSim
-        result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0)
+    if not concurrent:  # logged and measured while flying, in turn with JSBSim
+        result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0) + result.timing.get(
+            "imu_s", 0.0)
     result.flight = flight = Flight(truth=assembly.truth(), events=flown.events,
                                     hold=flown.hold, error=flown.error, path=flown.path,
                                     vertical=flown.vertical)
@@ -198,10 +210,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.gnss = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gnss"))
     t = clock.lap("nav_s", t, "gnss")
 
-    model = ImuModel.from_config(s.imu)
-    result.imu = imu = measure(ideal_increments(flight.truth, s.imu.rate_hz), model,
-                               stage_seed(s.seed, "imu"))
-    t = clock.lap("imu_s", t, "imu")
+    result.imu = imu = _joined(imu_parts)
     stopping.check()
     if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
         return
@@ -237,6 +246,12 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     log.write_integrity(result.integrity, [(t_fix, "gps_innovation") for t_fix in rejected])
     clock.lap("record_s", t, "nav_log")
     _diverged(log, result, _first_non_finite_s(err.time_s, list(vars(err).values())))
+
+
+def _joined(parts: list[ImuSamples]) -> ImuSamples:
+    """Consecutive IMU blocks as one record."""
+    return ImuSamples(*(np.concatenate([getattr(p, f.name) for p in parts])
+                        for f in fields(ImuSamples)))
 
 
 def assumed_sigmas(s: Scenario) -> ImuErrorSigmas:

@@ -146,7 +146,7 @@ def test_sensor_kernel_matches_numpy(terms):
     streams = np.stack([_state(s) for s in (1, 2, 3)])
     ref = _reference(*args, streams)
     out = np.empty((n, 3))
-    _kernels.sensor_increments(*args, streams, out)
+    _kernels.sensor_increments(*args, streams, np.zeros((_kernels.STATE_ROWS, 3)), out)
     delta = np.abs(out - ref)
     allowed = np.full(delta.shape, KERNEL_RTOL * np.abs(ref).max())
     if "words" in terms:  # inputs a rounding apart may round to adjacent float32 words (the
@@ -178,5 +178,6 @@ def test_batch_kernel_runs_are_the_single_kernel_on_their_streams():
     single = np.empty((n, 3))
     for run in (0, 4):
         _kernels.sensor_increments(det_a, dt, 0.95, accel[0], accel[1], accel[2], 0.0, False,
-                                   streams[run, 3:6].copy(), single)
+                                   streams[run, 3:6].copy(),
+                                   np.zeros((_kernels.STATE_ROWS, 3)), single)
         assert single.tobytes() == out_a[run].tobytes()

@@ -31,7 +31,7 @@ def test_population_increments_match_einsum(add, float32_words):
             words = np.array(got)
             for r in range(runs):
                 words[r] = ref[r]
-                to_float32_words(words[r])
+                to_float32_words(words[r], np.zeros(3))
             ref = words
         worst = np.unravel_index(np.argmax(np.abs(got - ref)), got.shape)
         np.testing.assert_allclose(got, ref, rtol=RTOL, atol=1e-16,

@@ -5,19 +5,31 @@ tests/test_faults.py)."""
 import os
 import subprocess
 import sys
+from dataclasses import fields
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import FlightError
+from imu_emulator.flight.truth import Truth
+from imu_emulator.imu import ImuModel, ideal_increments, measure
+from imu_emulator.imu.increments import IncrementStream
+from imu_emulator.imu.measurement import MeasurementStream
 from imu_emulator.run import execute
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 SHORT = ["hold.cycles=1", "approach.minutes_to_fix=0.5", 'name="short"']
-POST_FLIGHT = ("gnss", "imu", "imu_log", "nav", "nav_log", "close")
+POST_FLIGHT = ("gnss", "imu_log", "nav", "nav_log", "close")
+# every random term and both residuals on: the quantizer's LSB and float32 words
+ALL_TERMS = ["imu.gyro.quantization_rad=1e-7", "imu.accel.quantization_mps=1e-5",
+             "imu.gyro.rate_random_walk_deg_h_rh=[0.5,0.4,0.3]",
+             "imu.accel.rate_random_walk_ug_rh=[50,40,30]",
+             "imu.gyro.bias_instability_deg_h=[0.3,0.2,0.1]",
+             "imu.accel.bias_instability_ug=[40,30,20]"]
 
 
 def messages(path: Path) -> list[tuple]:
@@ -44,7 +56,7 @@ def test_the_pipeline_writes_the_in_process_runs_log_byte_for_byte(both):
 
 
 def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
-    for concurrent, (result, _) in both.items():
+    for result, _ in both.values():
         line = result.timeline
         assert line["prepare"][1] == 0.0 == line["jsbsim"][0]
         assert line["run"][0] <= line["prepare"][0] < 0.0
@@ -54,6 +66,8 @@ def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
         assert line["truth_log"][1] >= flight_end  # the last part comes after the last step
         starts = [line[stage][0] for stage in POST_FLIGHT]
         assert starts == sorted(starts) and starts[0] >= flight_end
+        # the IMU is measured part by part as the truth comes, its last part after the flight
+        assert line["truth_log"][0] < line["imu"][0] < flight_end <= line["imu"][1]
         assert line["run"][1] == pytest.approx(line["close"][1], abs=0.05)
         assert result.timing["wall_s"] == pytest.approx(line["run"][1] - line["run"][0],
                                                         abs=0.01)
@@ -87,3 +101,32 @@ def test_a_flight_that_cannot_start_raises_in_the_run_and_leaves_no_process(tmp_
         execute(s, tmp_path / "slow.mcap", concurrent=True)
     with pytest.raises(ChildProcessError):  # the flying process was reaped
         os.waitpid(-1, os.WNOHANG)
+
+
+def _slices(truth: Truth, cuts: list[int]) -> list[Truth]:
+    bounds = [0, *cuts, len(truth)]
+    return [Truth(**{f.name: getattr(truth, f.name)[a:b] if f.name not in ("dt_s", "epoch_utc")
+                     else getattr(truth, f.name) for f in fields(Truth)})
+            for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+
+def test_the_imu_measured_part_by_part_is_the_one_big_draw_bit_for_bit(both):
+    """Increments and the error model fed the flight's truth in uneven parts (cuts inside an
+    IMU interval, a part shorter than one): the RNG streams, bias processes and residuals go
+    on across parts, so the samples joined equal one call over the whole truth."""
+    truth = both[False][0].flight.truth
+    s = scenario_io.load(DEFAULT, SHORT + ALL_TERMS)
+    model = ImuModel.from_config(s.imu)
+    assert model.is_random and model.gyro.quantization > 0.0 < model.accel.quantization
+    assert model.gyro.float32_words and model.accel.float32_words
+    cuts = [1, 2, 3, 6001, 6002, 20_000, 31_113, len(truth) - 1]
+    increments, stream = IncrementStream(s.imu.rate_hz), MeasurementStream(model, 1234)
+    parts = [stream.add(block) for block in map(increments.add, _slices(truth, cuts))
+             if block is not None]
+    whole = measure(ideal_increments(truth, s.imu.rate_hz), model, 1234)
+    assert len(parts) < len(cuts) + 1  # some parts completed no interval
+    for name in ("time_s", "dt_s", "dtheta_b", "dv_b"):
+        joined = np.concatenate([getattr(p, name) for p in parts])
+        assert joined.tobytes() == getattr(whole, name).tobytes(), name
+    other = measure(ideal_increments(truth, s.imu.rate_hz), model, 1235)
+    assert not np.array_equal(other.dtheta_b, whole.dtheta_b)  # the seed matters

@@ -7,6 +7,11 @@ from numba import njit, prange
 from imu_emulator.imu._random import F_EDGES, K_ACCEPT, R_BASE, X_EDGES, standard_normal
 
 GM, RRW, WHITE = 0, 1, 2  # the three random streams of a triad, in TERMS order
+# Rows of a triad's carried state (sensor_increments): the two bias processes at the last
+# boundary, the quantizer's and the float32 register's residuals, and row STARTED [0] = 1.0
+# once the Gauss-Markov bias has its stationary start.
+GM_BIAS, RW_BIAS, LSB_RESIDUAL, WORD_RESIDUAL, STARTED = 0, 1, 2, 3, 4
+STATE_ROWS = 5
 
 
 @njit(cache=True, nogil=True)
@@ -25,13 +30,14 @@ def deterministic_increments(x, aux, A, G, bias_dt, out):
 
 
 @njit(cache=True, nogil=True)
-def _add_gauss_markov(out, phi, sigma, half_dt, stream):
+def _add_gauss_markov(out, phi, sigma, half_dt, stream, b, started):
     """out[k] += (b[k] + b[k+1]) dt / 2, b[0] = sigma z, b[k+1] = phi b[k] + sigma
-    sqrt(1 - phi^2) z (stationary start: each run begins with its own random bias)."""
+    sqrt(1 - phi^2) z (stationary start: each run begins with its own random bias). ``b``
+    (3,) carries the bias from the previous block; it is drawn first unless ``started``."""
     drive = sigma * np.sqrt(1.0 - phi * phi)
-    b = np.empty(3)
-    for a in range(3):
-        b[a] = sigma[a] * standard_normal(stream, X_EDGES, K_ACCEPT, F_EDGES, R_BASE)
+    if not started:
+        for a in range(3):
+            b[a] = sigma[a] * standard_normal(stream, X_EDGES, K_ACCEPT, F_EDGES, R_BASE)
     for k in range(out.shape[0]):
         for a in range(3):
             b_next = phi * b[a] + drive[a] * standard_normal(stream, X_EDGES, K_ACCEPT, F_EDGES,
@@ -41,9 +47,9 @@ def _add_gauss_markov(out, phi, sigma, half_dt, stream):
 
 
 @njit(cache=True, nogil=True)
-def _add_random_walk(out, step, half_dt, stream):
-    """out[k] += (b[k] + b[k+1]) dt / 2, b[0] = 0, b[k+1] = b[k] + step z."""
-    b = np.zeros(3)
+def _add_random_walk(out, step, half_dt, stream, b):
+    """out[k] += (b[k] + b[k+1]) dt / 2, b[0] = 0, b[k+1] = b[k] + step z; ``b`` (3,)
+    carried from the previous block."""
     for k in range(out.shape[0]):
         for a in range(3):
             b_next = b[a] + step[a] * standard_normal(stream, X_EDGES, K_ACCEPT, F_EDGES, R_BASE)
@@ -60,9 +66,9 @@ def _add_white(out, step, stream):
 
 
 @njit(cache=True, nogil=True)
-def _quantize(out, lsb):
-    """out[k] = lsb round((out[k] + r) / lsb), then r <- out[k] + r - (the new out[k])."""
-    residual = np.zeros(3)
+def _quantize(out, lsb, residual):
+    """out[k] = lsb round((out[k] + r) / lsb), then r <- out[k] + r - (the new out[k]); the
+    residual (3,) carried from the previous block."""
     per_lsb = 1.0 / lsb
     for k in range(out.shape[0]):
         for a in range(3):
@@ -72,10 +78,10 @@ def _quantize(out, lsb):
 
 
 @njit(cache=True, nogil=True)
-def to_float32_words(out):
+def to_float32_words(out, residual):
     """out[k] = float32(out[k] + r), then r <- out[k] + r - (the new out[k]): the output
-    register rounds to IEEE-754 single precision and keeps the remainder."""
-    residual = np.zeros(3)
+    register rounds to IEEE-754 single precision and keeps the remainder (3,), carried from
+    the previous block."""
     for k in range(out.shape[0]):
         for a in range(3):
             total = out[k, a] + residual[a]
@@ -85,7 +91,7 @@ def to_float32_words(out):
 
 @njit(cache=True, nogil=True)
 def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, float32_words,
-                      streams, out):
+                      streams, state, out):
     """One realization of one triad: its random processes added to the deterministic
     increments, then quantized and (if asked) rounded to float32 output words, each with its
     residual carried.
@@ -101,7 +107,10 @@ def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, fl
         out[k]  = float32(q[k] + r32),            then r32 <- q[k] + r32 - out[k]  (float32)
 
     Each stream is drawn sample by sample, axes 0, 1, 2 in turn, one process per pass over
-    the record; a stream whose coefficients are all zero is not drawn from.
+    the record; a stream whose coefficients are all zero is not drawn from. Each process
+    draws only from its own stream, so a record given block by block, ``streams`` and
+    ``state`` carried, draws the same numbers in the same order as in one call: the blocks
+    joined are the one call's output, bit for bit.
 
     Parameters
     ----------
@@ -113,19 +122,22 @@ def sensor_increments(det, dt_s, gm_phi, gm_sigma, rrw_step, white_step, lsb, fl
     lsb : quantum of the increment (0 = no quantization).
     float32_words : round the output to IEEE-754 single precision (else float64 words).
     streams : (3, 4) uint64 xoshiro256** states of the GM, RRW and white streams; advanced.
+    state : (STATE_ROWS, 3) carried state (zeros before the first block); advanced.
     out : (n, 3) written in place.
     """
     out[:] = det
     if np.any(gm_sigma != 0.0):
-        _add_gauss_markov(out, gm_phi, gm_sigma, 0.5 * dt_s, streams[GM])
+        _add_gauss_markov(out, gm_phi, gm_sigma, 0.5 * dt_s, streams[GM], state[GM_BIAS],
+                          state[STARTED, 0] != 0.0)
+        state[STARTED, 0] = 1.0
     if np.any(rrw_step != 0.0):
-        _add_random_walk(out, rrw_step, 0.5 * dt_s, streams[RRW])
+        _add_random_walk(out, rrw_step, 0.5 * dt_s, streams[RRW], state[RW_BIAS])
     if np.any(white_step != 0.0):
         _add_white(out, white_step, streams[WHITE])
     if lsb > 0.0:
-        _quantize(out, lsb)
+        _quantize(out, lsb, state[LSB_RESIDUAL])
     if float32_words:
-        to_float32_words(out)
+        to_float32_words(out, state[WORD_RESIDUAL])
 
 
 @njit(cache=True, parallel=True)
@@ -143,7 +155,16 @@ def batch_increments(det_g, det_a, dt_s, gyro, accel, streams, out_g, out_a):
     out_g, out_a : (runs, n, 3) written in place.
     """
     for i in prange(streams.shape[0]):
-        sensor_increments(det_g, dt_s, gyro[3, 0], gyro[0], gyro[1], gyro[2], gyro[3, 1],
-                          gyro[3, 2] != 0.0, streams[i, 0:3], out_g[i])
-        sensor_increments(det_a, dt_s, accel[3, 0], accel[0], accel[1], accel[2], accel[3, 1],
-                          accel[3, 2] != 0.0, streams[i, 3:6], out_a[i])
+        triad_increments(det_g, dt_s, gyro, streams[i, 0:3], np.zeros((STATE_ROWS, 3)),
+                         out_g[i])
+        triad_increments(det_a, dt_s, accel, streams[i, 3:6], np.zeros((STATE_ROWS, 3)),
+                         out_a[i])
+
+
+@njit(cache=True, nogil=True)
+def triad_increments(det, dt_s, parameters, streams, state, out):
+    """:func:`sensor_increments` with the triad's (4, 3) parameter rows gm_sigma, rrw_step,
+    white_step, [gm_phi, lsb, float32_words] (see :func:`batch_increments`)."""
+    sensor_increments(det, dt_s, parameters[3, 0], parameters[0], parameters[1],
+                      parameters[2], parameters[3, 1], parameters[3, 2] != 0.0, streams, state,
+                      out)

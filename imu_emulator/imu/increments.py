@@ -80,8 +80,39 @@ def ideal_increments(truth: Truth, rate_hz: float) -> ImuSamples:
     if k < 1:
         raise ScenarioError(f"truth of {len(truth)} rows holds no whole IMU interval of {m} "
                             f"JSBSim steps at imu.rate_hz = {rate_hz:g}")
-    dtheta_b = truth.w_ib_b[: k * m].reshape(k, m, 3).sum(axis=1) * truth.dt_s
-    f_step = 0.5 * (truth.f_b[: k * m] + truth.f_b[1: k * m + 1])  # trapezoid over each step
-    dv_b = f_step.reshape(k, m, 3).sum(axis=1) * truth.dt_s
-    return ImuSamples(time_s=truth.time_s[m: (k + 1) * m: m].copy(),
-                      dt_s=np.full(k, m * truth.dt_s), dtheta_b=dtheta_b, dv_b=dv_b)
+    return _increments(truth.w_ib_b, truth.f_b, truth.time_s, truth.dt_s, m, k)
+
+
+def _increments(w_ib_b: np.ndarray, f_b: np.ndarray, time_s: np.ndarray, dt_s: float, m: int,
+                k: int) -> ImuSamples:
+    """The first k intervals of m steps of truth rows (k m + 1 rows at least), as above."""
+    dtheta_b = w_ib_b[: k * m].reshape(k, m, 3).sum(axis=1) * dt_s
+    f_step = 0.5 * (f_b[: k * m] + f_b[1: k * m + 1])  # trapezoid over each step
+    dv_b = f_step.reshape(k, m, 3).sum(axis=1) * dt_s
+    return ImuSamples(time_s=time_s[m: (k + 1) * m: m].copy(), dt_s=np.full(k, m * dt_s),
+                      dtheta_b=dtheta_b, dv_b=dv_b)
+
+
+class IncrementStream:
+    """:func:`ideal_increments` of a truth given part by part (as the flight streams it):
+    each part gives the intervals it completes; the rows of the interval under way wait for
+    the next part. The samples joined are ``ideal_increments`` of the joined truth, bit for
+    bit (the same sums over the same rows)."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self._rate_hz = rate_hz
+        self._rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # w, f, t waiting
+        self.samples = 0
+
+    def add(self, part: Truth) -> ImuSamples | None:
+        """The intervals completed by ``part`` (None if it completes none)."""
+        m = steps_per_sample(part.dt_s, self._rate_hz)
+        new = (part.w_ib_b, part.f_b, part.time_s)
+        rows = new if self._rows is None else tuple(
+            np.concatenate([old, more]) for old, more in zip(self._rows, new, strict=True))
+        k = (len(rows[2]) - 1) // m
+        self._rows = tuple(r[k * m:] for r in rows)  # the last boundary row starts the next
+        if k < 1:
+            return None
+        self.samples += k
+        return _increments(*rows, part.dt_s, m, k)

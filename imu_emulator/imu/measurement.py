@@ -178,3 +178,36 @@ def measure(ideal: ImuSamples, model: ImuModel,
     if not batch:
         dtheta, dv = dtheta[0], dv[0]
     return ImuSamples(time_s=ideal.time_s, dt_s=ideal.dt_s, dtheta_b=dtheta, dv_b=dv)
+
+
+class MeasurementStream:
+    """:func:`measure` of one realization, fed its perfect increments block by block (as the
+    flight streams its truth): the random streams and the carried state (bias processes,
+    quantizer and float32 residuals) go on from block to block, so the blocks joined are
+    ``measure(joined ideal, model, seed)``, bit for bit."""
+
+    def __init__(self, model: ImuModel, seed: SeedLike) -> None:
+        self._model = model
+        source = seed if isinstance(seed, np.random.SeedSequence) else (
+            np.random.SeedSequence(seed))
+        self._streams = _streams(source)
+        self._state = np.zeros((2, _kernels.STATE_ROWS, 3))  # gyro, accel
+        self._dt_s: float | None = None
+
+    def add(self, ideal: ImuSamples) -> ImuSamples:
+        """The modelled output of the next block (every block of one interval length)."""
+        dt_s = _uniform_dt(ideal)
+        if self._dt_s is not None and abs(dt_s - self._dt_s) > UNIFORM_DT_TOLERANCE * dt_s:
+            raise ValueError(f"block of dt_s {dt_s!r} after blocks of {self._dt_s!r}")
+        self._dt_s = dt_s
+        outputs = []
+        for det, sensor, triad in zip(_deterministic(ideal, self._model, dt_s),
+                                      (self._model.gyro, self._model.accel), (0, 1),
+                                      strict=True):
+            out = np.empty_like(det)
+            _kernels.triad_increments(det, dt_s, _kernel_parameters(sensor, dt_s),
+                                      self._streams[3 * triad: 3 * triad + 3],
+                                      self._state[triad], out)
+            outputs.append(out)
+        return ImuSamples(time_s=ideal.time_s, dt_s=ideal.dt_s, dtheta_b=outputs[0],
+                          dv_b=outputs[1])
