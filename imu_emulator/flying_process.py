@@ -5,7 +5,9 @@ no numba there) and sends each part of recorded rows, with its events, over a pi
 hands them to the same ``stream`` callback the in-process flight calls, then gets the
 :class:`~imu_emulator.flight.session.Flown`. The parent's log, truth assembly and later
 stages run on the other core meanwhile, and the child's rows are the same numbers the
-in-process flight records, so the log is the same byte for byte.
+in-process flight records, so the log is the same byte for byte. A thread of the parent takes
+the parts in as they come, so the child never waits on the parent (busy importing what the
+later stages need, say).
 
 Faults: SIGTERM or SIGINT noted by the parent (:mod:`imu_emulator.stopping`) is passed on to
 the child, whose flight ends as an in-process one does (the last part, then the
@@ -19,8 +21,10 @@ from __future__ import annotations
 
 import ctypes
 import os
+import queue
 import signal
 import sys
+import threading
 import traceback
 from collections.abc import Callable
 from multiprocessing.connection import Connection, Pipe
@@ -52,8 +56,11 @@ def concurrent() -> bool:
     return sys.platform == "linux" and len(os.sched_getaffinity(0)) > 1
 
 
-def fly_rows_in_child(scenario: Scenario, progress: bool, stream: Stream) -> Flown:
-    """:func:`fly_with_bar` in a forked child, ``stream`` called here with each part."""
+def fly_rows_in_child(scenario: Scenario, progress: bool, stream: Stream,
+                      meanwhile: Callable[[], None] | None = None) -> Flown:
+    """:func:`fly_with_bar` in a forked child, ``stream`` called here with each part;
+    ``meanwhile`` called here once while the child flies, after the first part (work the
+    later stages need)."""
     reader, writer = Pipe(duplex=False)
     parent = os.getpid()
     pid = os.fork()
@@ -61,14 +68,10 @@ def fly_rows_in_child(scenario: Scenario, progress: bool, stream: Stream) -> Flo
         reader.close()
         _fly_and_exit(scenario, progress, writer, parent)
     writer.close()
-    flown = None
     try:
-        flown = _receive(reader, pid, stream)
-        return flown
+        return _receive(reader, pid, stream, meanwhile)
     finally:
         reader.close()
-        if flown is None:  # the parent leaves early: the flight goes no further
-            os.kill(pid, signal.SIGKILL)  # (a zombie until reaped: the pid is still its)
         os.waitpid(pid, 0)
 
 
@@ -93,29 +96,63 @@ def _fly_and_exit(scenario: Scenario, progress: bool, writer: Connection, parent
         os._exit(status)
 
 
-def _receive(reader: Connection, pid: int, stream: Stream) -> Flown:
-    passed_on: int | None = None  # the signal handed to the child
+def _receive(reader: Connection, pid: int, stream: Stream,
+             meanwhile: Callable[[], None] | None) -> Flown:
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+    receiver = threading.Thread(target=_take_in, args=(reader, pid, inbox), daemon=True,
+                                name="flight-rows")
+    receiver.start()
+    try:
+        return _hand_on(inbox, pid, stream, meanwhile)
+    finally:
+        if receiver.is_alive():  # the parent leaves early: the flight goes no further
+            os.kill(pid, signal.SIGKILL)  # (its pipe end closes: the receiver ends)
+        receiver.join()
+
+
+def _take_in(reader: Connection, pid: int, inbox: queue.SimpleQueue) -> None:
+    """The receiving thread: each message of the child into ``inbox`` as it comes (the child
+    never waits while this process works), and a stop the run notes passed on to the child
+    (within :data:`POLL_S`, whatever the main thread is doing)."""
+    passed_on = False
+    try:
+        while True:
+            while not reader.poll(POLL_S):
+                stop = stopping.received()
+                if stop is not None and not passed_on:
+                    os.kill(pid, stop.exit_status - 128)
+                    passed_on = True
+            message = reader.recv()
+            inbox.put(message)
+            if message[0] != "part":
+                return
+    except (EOFError, OSError):
+        inbox.put(("ended",))
+
+
+def _hand_on(inbox: queue.SimpleQueue, pid: int, stream: Stream,
+             meanwhile: Callable[[], None] | None) -> Flown:
+    """The child's parts to ``stream`` in order, until its Flown (or its exception);
+    ``meanwhile`` after the first part (on disk first: a run stopped early holds it)."""
     interrupt: KeyboardInterrupt | None = None
     while True:
         try:
-            while not reader.poll(POLL_S):
-                stop = stopping.received()
-                if stop is not None and passed_on is None:
-                    passed_on = stop.exit_status - 128
-                    os.kill(pid, passed_on)
-            message = reader.recv()
+            kind, *body = inbox.get(timeout=POLL_S)
+        except queue.Empty:
+            continue
         except KeyboardInterrupt as exc:  # Ctrl-C outside signals_stop_run
-            interrupt, passed_on = exc, signal.SIGINT
+            interrupt = exc
             os.kill(pid, signal.SIGINT)
             continue
-        except EOFError:
-            raise RuntimeError("the flying process ended without handing over its flight"
-                               ) from None
-        kind, *body = message
         if kind == "part":
             stream(*body)
+            if meanwhile is not None:
+                meanwhile, later = None, meanwhile
+                later()
         elif kind == "raised":
             raise body[0]
+        elif kind == "ended":
+            raise RuntimeError("the flying process ended without handing over its flight")
         else:
             flown = body[0]
             if interrupt is not None and flown.error is None:  # it came after the flight

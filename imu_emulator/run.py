@@ -11,6 +11,7 @@ the previous ``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``n
 ``integrity``, ``timing``) only when the run ends without an error.
 """
 
+import importlib
 import json
 import math
 import sys
@@ -195,7 +196,10 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
         clock.lap("record_s", start, "truth_log")
 
     t = time.monotonic()
-    flown = (fly_rows_in_child if concurrent else fly_with_bar)(s, progress, record)
+    if concurrent:
+        flown = fly_rows_in_child(s, progress, record, meanwhile=_import_later_stages)
+    else:
+        flown = fly_with_bar(s, progress, record)
     clock.flight(flown, since=t)
     t = clock.lap("jsbsim_s", t)
     if not concurrent:  # logged and measured while flying, in turn with JSBSim
@@ -246,6 +250,13 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     log.write_integrity(result.integrity, [(t_fix, "gps_innovation") for t_fix in rejected])
     clock.lap("record_s", t, "nav_log")
     _diverged(log, result, _first_non_finite_s(err.time_s, list(vars(err).values())))
+
+
+def _import_later_stages() -> None:
+    """What the later stages import and the flight does not, imported while JSBSim flies:
+    scipy.stats (the GPS gate's and the protection levels' quantiles), 0.3 s of start-up on a
+    quiet machine, 2 s at load average 6 (measured, ``python -X importtime``)."""
+    importlib.import_module("scipy.stats")
 
 
 def _joined(parts: list[ImuSamples]) -> ImuSamples:

@@ -20,7 +20,6 @@ HPE > HAL >= HPL; unavailable HPL > HAL.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm
 
 
 def k_horizontal(integrity_risk: float) -> float:
@@ -30,6 +29,8 @@ def k_horizontal(integrity_risk: float) -> float:
 
 def k_vertical(integrity_risk: float) -> float:
     """K_V = Phi^-1(1 - P_IR / 2) (module docstring)."""
+    from scipy.stats import norm  # (on first use: a run imports scipy.stats while it flies)
+
     return float(norm.isf(0.5 * integrity_risk))
 
 

@@ -10,7 +10,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight.truth import Truth
@@ -50,6 +49,8 @@ GPS_DOF = 6  # position and velocity of the antenna
 def nis_gate(false_alarm_probability: float) -> float:
     """The NIS above which a GPS update is rejected: the chi-square quantile with 6 degrees of
     freedom exceeded with ``false_alarm_probability`` by a consistent filter."""
+    from scipy.stats import chi2  # (on first use: a run imports scipy.stats while it flies)
+
     return float(chi2.isf(false_alarm_probability, GPS_DOF))
 
 
