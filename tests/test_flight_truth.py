@@ -24,8 +24,8 @@ from numba import njit
 
 from imu_emulator import scenario
 from imu_emulator.flight import Truth, fly
-from imu_emulator.flight.fdm import TruthRecorder, assemble_truth, join_truth
-from imu_emulator.flight.session import _TruthParts, prepare
+from imu_emulator.flight.fdm import TruthRecorder, assemble_truth
+from imu_emulator.flight.session import TruthAssembly, _RowParts, prepare
 from imu_emulator.rotations import (
     quat_conjugate,
     quat_multiply,
@@ -220,17 +220,17 @@ def test_truth_parts_streamed_while_flying_join_to_the_whole_tables_truth():
     fdm["ap/roll-cmd-rad"] = 0.3
     recorder = TruthRecorder(fdm)
     dt = 1.0 / sc.flight.rate_hz
-    parts = _TruthParts(recorder, dt, sc.epoch_utc)
+    rows, parts = _RowParts(recorder), TruthAssembly(dt, sc.epoch_utc)
     for k in range(1400):  # 140 s at about 3 deg/s
         recorder.advance(20)
         if k % 97 == 0:
-            parts.next(last=False)
+            parts.add(rows.next(last=False))
     recorder.finish()
-    parts.next(last=True)
+    parts.add(rows.next(last=True))
     assert len(parts.parts) > 10
     fast, slow = recorder.tables()
     whole = assemble_truth(fast, slow, dt, sc.epoch_utc)
-    joined = join_truth(parts.parts)
+    joined = parts.truth()
     for f in fields(Truth):
         a, b = getattr(whole, f.name), getattr(joined, f.name)
         assert np.array_equal(a, b), f.name

@@ -279,19 +279,6 @@ class TruthAssembly:
         return join_truth(self.parts)
 
 
-class _TruthParts:
-    """Consecutive Truth parts of the recorded rows (:class:`_RowParts` assembled by
-    :class:`TruthAssembly`) while the flight goes on."""
-
-    def __init__(self, recorder: TruthRecorder, dt_s: float, epoch_utc: str) -> None:
-        self._rows, self._assembly = _RowParts(recorder), TruthAssembly(dt_s, epoch_utc)
-        self.parts = self._assembly.parts
-
-    def next(self, *, last: bool) -> Truth | None:
-        """The part after the previous one (None when there is no new row)."""
-        return self._assembly.add(self._rows.next(last=last))
-
-
 @dataclass(frozen=True)
 class Flown:
     """What :func:`fly_rows` flew, its truth aside (handed over part by part).
