@@ -95,12 +95,25 @@ print(used)
     assert done.stdout.strip() == "[]"
 
 
+def children() -> set[int]:
+    """This process's children, zombies included (/proc/<pid>/stat: pid (comm) state ppid)."""
+    found = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields_ = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # gone meanwhile
+            continue
+        if int(fields_[1]) == os.getpid():
+            found.add(int(stat.parent.name))
+    return found
+
+
 def test_a_flight_that_cannot_start_raises_in_the_run_and_leaves_no_process(tmp_path):
     s = scenario_io.from_dict({"hold": {"speed_kias": 40.0}})
+    before = children()
     with pytest.raises(FlightError):
         execute(s, tmp_path / "slow.mcap", concurrent=True)
-    with pytest.raises(ChildProcessError):  # the flying process was reaped
-        os.waitpid(-1, os.WNOHANG)
+    assert children() == before  # the flying process ended and was reaped
 
 
 def _slices(truth: Truth, cuts: list[int]) -> list[Truth]:
