@@ -31,7 +31,7 @@ from imu_emulator.flight.approach import approach_path_ne
 from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.session import Flown, RowPart, TruthAssembly
 from imu_emulator.flight.summary import flight_summary
-from imu_emulator.flight.truth import FlightEvent, Truth
+from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.flying_process import concurrent as has_second_core
 from imu_emulator.flying_process import fly_rows_in_child, fly_with_bar
 from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds, make_fixes

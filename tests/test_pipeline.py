@@ -56,7 +56,7 @@ def test_the_pipeline_writes_the_in_process_runs_log_byte_for_byte(both):
 
 
 def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
-    for result, _ in both.values():
+    for concurrent, (result, _) in both.items():
         line = result.timeline
         assert line["prepare"][1] == 0.0 == line["jsbsim"][0]
         assert line["run"][0] <= line["prepare"][0] < 0.0
@@ -66,8 +66,12 @@ def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
         assert line["truth_log"][1] >= flight_end  # the last part comes after the last step
         starts = [line[stage][0] for stage in POST_FLIGHT]
         assert starts == sorted(starts) and starts[0] >= flight_end
-        # the IMU is measured part by part as the truth comes, its last part after the flight
-        assert line["truth_log"][0] < line["imu"][0] < flight_end <= line["imu"][1]
+        # the IMU is measured part by part as the truth comes, its last part after the flight;
+        # in turn with the flight that is before the last step, beside it as soon as this
+        # process gets to it (a loaded machine can delay that past the last step)
+        assert line["truth_log"][0] < line["imu"][0] and flight_end <= line["imu"][1]
+        if not concurrent:
+            assert line["imu"][0] < flight_end
         assert line["run"][1] == pytest.approx(line["close"][1], abs=0.05)
         assert result.timing["wall_s"] == pytest.approx(line["run"][1] - line["run"][0],
                                                         abs=0.01)

@@ -24,6 +24,7 @@ import numpy as np
 from imu_emulator import earth, scenario_schema
 from imu_emulator.aircraft_settings import AircraftSettings, bank_margin_rad, load_settings
 from imu_emulator.errors import FlightError
+from imu_emulator.flight.approach import VerticalPath
 from imu_emulator.flight.fdm import (
     InitialState,
     TruthRecorder,
@@ -37,6 +38,7 @@ from imu_emulator.flight.fdm import (
 from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.guidance import Lnav, LnavGains
 from imu_emulator.flight.hold import HoldGeometry
+from imu_emulator.flight.path import Path
 from imu_emulator.flight.plan import TURN_RATE_MARGIN, FlightPlan, plan_flight
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.flight.vnav import approach_vnav
