@@ -203,20 +203,67 @@ def make_fixes(truth: Truth, events: tuple[FlightEvent, ...], config: GpsConfig,
     GpsFixes
         Only the epochs outside every outage window.
     """
-    outages = resolve_outages(events, config.outage)
-    t = fix_times(truth, config.rate_hz)
-    lever_arm_b = np.asarray(config.lever_arm_m, dtype=float)
-    lat, lon, alt, v_n, q_nb, w_ib_b = truth.at(t)
-    lat, lon, alt, v_n = antenna_position_velocity(lat, lon, alt, v_n, q_nb, w_ib_b,
-                                                   lever_arm_b)
-    sigma_r_n = np.array([config.position_sigma_m, config.position_sigma_m,
-                          config.vertical_sigma_m])
-    sigma_v_n = np.full(3, config.velocity_sigma_mps)
-    noise = rng.standard_normal((t.size, 6))
-    lat, lon, alt = offset_geodetic(lat, lon, alt, noise[:, :3] * sigma_r_n
-                                    + fault_offset_n(t, config.fault))
-    v_n = v_n + noise[:, 3:] * sigma_v_n
-    keep = ~withheld(t, outages)
-    return GpsFixes(time_s=t[keep], lat_rad=lat[keep], lon_rad=lon[keep], alt_m=alt[keep],
-                     v_n=v_n[keep], sigma_r_n=sigma_r_n, sigma_v_n=sigma_v_n,
-                     lever_arm_b=lever_arm_b, outages=outages)
+    stream = GpsStream(config, rng)
+    stream.add(truth)
+    return stream.fixes(events)
+
+
+class GpsStream:
+    """:func:`make_fixes` as the truth grows: :meth:`add` takes the truth so far (at least its
+    rows from the previous call's last on) and computes the fixes of the epochs it newly
+    covers, their noise drawn from ``rng`` in epoch order, so the numbers are those of one
+    draw over the whole flight (numpy's Generator draws normals value by value from its bit
+    stream); :meth:`fixes` withholds the outages once the flight's events resolve them."""
+
+    def __init__(self, config: GpsConfig, rng: np.random.Generator) -> None:
+        self._config, self._rng = config, rng
+        self._sigma_r_n = np.array([config.position_sigma_m, config.position_sigma_m,
+                                    config.vertical_sigma_m])
+        self._sigma_v_n = np.full(3, config.velocity_sigma_mps)
+        self._lever_arm_b = np.asarray(config.lever_arm_m, dtype=float)
+        self._next_j: float | None = None  # the next epoch's number j (t = j / rate_hz)
+        self._parts: list[np.ndarray] = []  # (k, 7) rows t, lat, lon, alt, v_n
+
+    def add(self, truth: Truth) -> None:
+        rate_hz = self._config.rate_hz
+        if self._next_j is None:
+            self._next_j = np.ceil(truth.time_s[0] * rate_hz - 1e-9) + 0.0  # + 0.0: no -0.0
+        last = np.floor(truth.time_s[-1] * rate_hz + 1e-9)
+        t = np.arange(self._next_j, last + 1.0) / rate_hz  # fix_times' epochs
+        self._next_j = max(self._next_j, last + 1.0)
+        lat, lon, alt, v_n, q_nb, w_ib_b = truth.at(t)
+        lat, lon, alt, v_n = antenna_position_velocity(lat, lon, alt, v_n, q_nb, w_ib_b,
+                                                       self._lever_arm_b)
+        noise = self._rng.standard_normal((t.size, 6))
+        lat, lon, alt = offset_geodetic(lat, lon, alt, noise[:, :3] * self._sigma_r_n
+                                        + fault_offset_n(t, self._config.fault))
+        v_n = v_n + noise[:, 3:] * self._sigma_v_n
+        self._parts.append(np.column_stack([t, lat, lon, alt, v_n]))
+
+    def _fixes(self, keep: np.ndarray | None, outages: np.ndarray) -> GpsFixes:
+        rows = np.concatenate(self._parts) if len(self._parts) > 1 else self._parts[0]
+        rows = rows if keep is None else rows[keep(rows[:, 0])]
+        return GpsFixes(time_s=rows[:, 0], lat_rad=rows[:, 1], lon_rad=rows[:, 2],
+                        alt_m=rows[:, 3], v_n=rows[:, 4:7], sigma_r_n=self._sigma_r_n,
+                        sigma_v_n=self._sigma_v_n, lever_arm_b=self._lever_arm_b,
+                        outages=outages)
+
+    def fixes(self, events: tuple[FlightEvent, ...]) -> GpsFixes:
+        """The fixes so far outside every outage window the ``events`` resolve (a bound
+        naming an event they lack is an error, as in :func:`resolve_outages`)."""
+        outages = resolve_outages(events, self._config.outage)
+        return self._fixes(lambda t: ~withheld(t, outages), outages)
+
+    def known(self, events: tuple[FlightEvent, ...], until_s: float) -> GpsFixes:
+        """The fixes up to ``until_s`` that reach the filter as far as the ``events`` flown
+        so far tell: an epoch is withheld from a window's known start on until its end (a
+        window whose start event has not happened yet withholds nothing yet); ``outages``
+        holds the bounds known so far (NaN for the others)."""
+        bounds = known_outage_bounds(events, self._config.outage)
+        start, end = bounds[:, 0], np.where(np.isnan(bounds[:, 1]), np.inf, bounds[:, 1])
+
+        def keep(t: np.ndarray) -> np.ndarray:
+            inside = (t[:, None] >= start[None, :]) & (t[:, None] <= end[None, :])
+            return (t <= until_s) & ~inside.any(axis=1)
+
+        return self._fixes(keep, bounds)

@@ -34,11 +34,10 @@ from imu_emulator.flight.summary import flight_summary
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.flying_process import concurrent as has_second_core
 from imu_emulator.flying_process import fly_rows_in_child, fly_with_bar
-from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds, make_fixes
+from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds
 from imu_emulator.imu import ImuModel, ImuSamples
 from imu_emulator.imu.increments import IncrementStream
 from imu_emulator.imu.measurement import MeasurementStream
-from imu_emulator.nav.baro import make_baro
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, ImuErrorSigmas
 from imu_emulator.nav.integrity import (
     IntegrityEpochs,
@@ -47,12 +46,13 @@ from imu_emulator.nav.integrity import (
     k_horizontal,
     k_vertical,
 )
-from imu_emulator.nav.navigator import initial_state, navigate, nis_gate
+from imu_emulator.nav.navigator import nis_gate
 from imu_emulator.nav.solution import NavSolution
+from imu_emulator.nav_beside import NavBeside
 from imu_emulator.record import ErrorTrack, LogWriter, package_versions
 from imu_emulator.run_files import RunFiles
 from imu_emulator.scenario_schema import Scenario
-from imu_emulator.seeds import stage_rng, stage_seed
+from imu_emulator.seeds import stage_seed
 
 EXIT_FAULT = 1
 
@@ -181,18 +181,22 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     ideal, imu_stream = IncrementStream(s.imu.rate_hz), MeasurementStream(
         model, stage_seed(s.seed, "imu"))
     imu_parts: list[ImuSamples] = []
+    beside = NavBeside(s, assumed_sigmas(s))
 
     def record(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
         start = time.monotonic()
         part = assembly.add(rows)
+        flown_events.extend(events)
         if part is not None:
             log.write_truth(part, truth_hz=s.record.truth_hz)
             t_imu = clock.lap("record_s", start, "truth_log")
             increments = ideal.add(part)  # the IMU as the flight goes (the same numbers)
-            if increments is not None:
-                imu_parts.append(imu_stream.add(increments))
-            start = clock.lap("imu_s", t_imu, "imu")
-        flown_events.extend(events)
+            block = None if increments is None else imu_stream.add(increments)
+            if block is not None:
+                imu_parts.append(block)
+            t_nav = clock.lap("imu_s", t_imu, "imu")
+            beside.add(part, block, tuple(flown_events))  # GPS, baro, the part before's nav
+            start = clock.lap("nav_s", t_nav, "nav_beside")
         # one time-ordered /events batch per part: the flight's events (the last part's end
         # with error:<reason> on a fault) and the GPS outage bounds they have fixed so far
         log.write_events(events, outages=known_outage_bounds(tuple(flown_events), s.gps.outage))
@@ -205,18 +209,15 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
         flown = fly_with_bar(s, progress, record)
     clock.flight(flown, since=t)
     t = clock.lap("jsbsim_s", t)
-    if not concurrent:  # logged and measured while flying, in turn with JSBSim
-        result.timing["jsbsim_s"] -= result.timing.get("record_s", 0.0) + result.timing.get(
-            "imu_s", 0.0)
+    if not concurrent:  # logged, measured, navigated while flying, in turn with JSBSim
+        result.timing["jsbsim_s"] -= sum(result.timing.get(key, 0.0)
+                                         for key in ("record_s", "imu_s", "nav_s"))
     result.flight = flight = Flight(truth=assembly.truth(), events=flown.events,
                                     hold=flown.hold, error=flown.error, path=flown.path,
                                     vertical=flown.vertical)
     if flight.error is not None:
         result.error = flight.error
         return
-    result.gps = make_fixes(flight.truth, flight.events, s.gps, stage_rng(s.seed, "gps"))
-    t = clock.lap("nav_s", t, "gps")
-
     result.imu = imu = _joined(imu_parts)
     stopping.check()
     if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
@@ -224,11 +225,9 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     log.write_imu(imu, model)
     t = clock.lap("record_s", t, "imu_log")
 
-    gps = result.gps
-    baro = make_baro(flight.truth, s.baro, stage_rng(s.seed, "baro"))
-    sigmas = assumed_sigmas(s)
-    init = initial_state(flight.truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
-    result.nav = nav = navigate(imu, gps, baro, init, s.nav, sigmas, truth=flight.truth)
+    # the last part's navigation (the rest was done beside the flight)
+    gps, _, nav = beside.finish(flight.truth, imu, flight.events)
+    result.gps, result.nav = gps, nav
     t = clock.lap("nav_s", t, "nav")
     stopping.check()
     log.write_gps(gps)

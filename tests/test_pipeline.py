@@ -14,16 +14,23 @@ from mcap.reader import make_reader
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import FlightError
+from imu_emulator.flight.session import STREAM_S
 from imu_emulator.flight.truth import Truth
+from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
 from imu_emulator.imu.increments import IncrementStream
 from imu_emulator.imu.measurement import MeasurementStream
-from imu_emulator.run import execute
+from imu_emulator.imu.samples import ImuSamples
+from imu_emulator.nav.baro import make_baro
+from imu_emulator.nav.navigator import NavigatorStream, initial_state, navigate
+from imu_emulator.nav_beside import NavBeside
+from imu_emulator.run import assumed_sigmas, execute
+from imu_emulator.seeds import stage_rng
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 SHORT = ["hold.cycles=1", "approach.minutes_to_fix=0.5", 'name="short"']
-POST_FLIGHT = ("gps", "imu_log", "nav", "nav_log", "close")
+POST_FLIGHT = ("imu_log", "nav", "nav_log", "close")
 # every random term and both residuals on: the quantizer's LSB and float32 words
 ALL_TERMS = ["imu.gyro.quantization_rad=1e-7", "imu.accel.quantization_mps=1e-5",
              "imu.gyro.rate_random_walk_deg_h_rh=[0.5,0.4,0.3]",
@@ -147,3 +154,93 @@ def test_the_imu_measured_part_by_part_is_the_one_big_draw_bit_for_bit(both):
         assert joined.tobytes() == getattr(whole, name).tobytes(), name
     other = measure(ideal_increments(truth, s.imu.rate_hz), model, 1235)
     assert not np.array_equal(other.dtheta_b, whole.dtheta_b)  # the seed matters
+
+
+def _parts(truth: Truth) -> list[Truth]:
+    """The truth cut where the flight hands its parts over (every STREAM_S simulated s)."""
+    rows = round(STREAM_S / truth.dt_s)
+    return _slices(truth, list(range(rows, len(truth), rows)))
+
+
+def _whole_record(s, truth: Truth, events, imu: ImuSamples):
+    """GPS, baro and navigation computed after the flight on the whole record: the serial
+    code path (one draw per stage, one navigate() call)."""
+    gps = make_fixes(truth, events, s.gps, stage_rng(s.seed, "gps"))
+    baro = make_baro(truth, s.baro, stage_rng(s.seed, "baro"))
+    sigmas = assumed_sigmas(s)
+    init = initial_state(truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
+    return gps, baro, navigate(imu, gps, baro, init, s.nav, sigmas, truth=truth)
+
+
+def _same_arrays(a, b) -> None:
+    for f in fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.shape == y.shape and x.tobytes() == y.tobytes(), f.name
+        else:
+            assert x == y, f.name
+
+
+def test_the_run_navigates_beside_the_flight_the_numbers_of_the_whole_record(both):
+    """Both paths' GPS fixes and navigation solution equal the whole-record stages bit for bit
+    on every array, the coast started at truth inside the run (nav.coast_start = "truth")."""
+    for result, _ in both.values():
+        s, flight = result.scenario, result.flight
+        assert s.nav.coast_start == "truth" and len(result.gps.outages) == 1
+        gps, _, nav = _whole_record(s, flight.truth, flight.events, result.imu)
+        _same_arrays(result.gps, gps)
+        _same_arrays(result.nav, nav)
+        assert result.nav.time_s.size > 1000 and (~result.nav.gps_applied).sum() < 5
+
+
+@pytest.mark.parametrize("overrides", [[], ["nav.coast_start=\"filter\"", "nav.output_hz=4",
+                                            "gps.rate_hz=3", "baro.rate_hz=0.7"]])
+def test_gps_baro_and_nav_part_by_part_are_the_whole_records(both, overrides):
+    """NavBeside fed the flight's parts as the run feeds them navigates every part but the
+    last beside the flight (one part of lag for the outage events), and ends with the
+    whole-record fixes (the GPS noise drawn part by part is the one big draw), readings and
+    solution bit for bit; odd rates put epochs across the part boundaries."""
+    flight = both[False][0].flight
+    s = scenario_io.load(DEFAULT, SHORT + overrides)
+    truth = flight.truth
+    increments = IncrementStream(s.imu.rate_hz)
+    imu_stream = MeasurementStream(ImuModel.from_config(s.imu), 99)
+    beside, blocks, flown = NavBeside(s, assumed_sigmas(s)), [], ()
+    parts = _parts(truth)
+    for part in parts:
+        flown = tuple(e for e in flight.events if e.time_s <= part.time_s[-1])
+        ideal = increments.add(part)
+        block = None if ideal is None else imu_stream.add(ideal)
+        blocks.append(block)
+        beside.add(part, block, flown)
+    assert len(parts) >= 10 and flown == flight.events
+    imu = ImuSamples(*(np.concatenate([getattr(b, f.name) for b in blocks if b is not None])
+                       for f in fields(ImuSamples)))
+    gps, baro, nav = beside.finish(truth, imu, flight.events)
+    assert beside.navigated_beside
+    whole_gps, whole_baro, whole_nav = _whole_record(s, truth, flight.events, imu)
+    _same_arrays(gps, whole_gps)
+    _same_arrays(baro, whole_baro)
+    _same_arrays(nav, whole_nav)
+    other = make_fixes(truth, flight.events, s.gps, stage_rng(s.seed + 1, "gps"))
+    assert not np.array_equal(other.lat_rad, gps.lat_rad)  # the seed matters
+
+
+def test_navigator_blocks_of_any_size_give_the_whole_records_navigation(both):
+    """NavigatorStream over uneven blocks (a single sample, blocks cut between output and
+    GPS epochs, the coast reset inside a block) equals navigate() on the record bit for bit."""
+    result = both[False][0]
+    s, truth, imu = result.scenario, result.flight.truth, result.imu
+    gps, baro, whole = _whole_record(s, truth, result.flight.events, imu)
+    sigmas = assumed_sigmas(s)
+    t0 = float(imu.time_s[0] - imu.dt_s[0])
+    first = int(np.searchsorted(baro.time_s, t0 - 1e-9))
+    init = initial_state(truth, imu, baro, s.nav, sigmas, stage_rng(s.seed, "nav_init"))
+    stream = NavigatorStream(init, s.nav, sigmas, gps, baro.sigma_m, t0, baro.time_s[first])
+    reset = int(np.searchsorted(imu.time_s, gps.outages[0, 0] - 1e-9))
+    cuts = [1, 2, 57, 1000, reset, reset + 1, reset + 3, len(imu) - 1, len(imu)]
+    for a, b in zip([0, *cuts[:-1]], cuts, strict=True):
+        stream.add(ImuSamples(*(getattr(imu, f.name)[a:b] for f in fields(ImuSamples))), gps,
+                   baro, float(gps.outages[0, 0]), truth)
+    assert stream.took_fixes_of(gps)
+    _same_arrays(stream.solution(), whole)

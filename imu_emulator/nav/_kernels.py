@@ -1,6 +1,7 @@
 """The navigator's per-sample loop in numba: mechanization, covariance propagation at its own
 rate, GPS and baro corrections at their epochs, closed-loop feedback and output, for one run
-(:func:`navigate_run`) or many in parallel (:func:`navigate_runs`, ``prange`` over runs).
+(:func:`navigate_run`; block by block from a carried state: :func:`navigate_block`) or many
+in parallel (:func:`navigate_runs`, ``prange`` over runs).
 
 All buffers are allocated once per run, before the loop; the loop allocates nothing.
 
@@ -25,7 +26,13 @@ from imu_emulator.nav._eskf_kernels import (
     propagate_covariance,
 )
 from imu_emulator.nav._strapdown_kernels import strapdown_step
-from imu_emulator.nav.kernel_io import BaroEpochs, GpsEpochs, Increments, NavOutputs
+from imu_emulator.nav.kernel_io import (
+    BaroEpochs,
+    FilterState,
+    GpsEpochs,
+    Increments,
+    NavOutputs,
+)
 from imu_emulator.nav.layout import AUX_BA, AUX_BARO, AUX_BG, BA, R, V
 from imu_emulator.rotations import quat_dcm_into
 
@@ -46,6 +53,32 @@ def _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, model, A, Phi, T, W):
 
 
 @njit(cache=True)
+def new_filter_state(s0, aux0, model):
+    """The :class:`~.kernel_io.FilterState` at the first interval's start: s0 (10,) nominal
+    state, aux0 (19,) sensor-error and baro-offset estimates, P = P0, all sums zero."""
+    n, n_imu = model.P0.shape[0], model.n_imu
+    Kg = np.eye(3)
+    Ka = np.ones(3)
+    aux = aux0.copy()
+    compensation(aux, Kg, Ka)
+    # GPS corrects every state; the baro only the vertical channel (height, vertical velocity,
+    # the z accelerometer bias, the baro offset), so the horizontal channels stay
+    # free-inertial without GPS (an aircraft INS's separate baro-inertial loop)
+    vertical = np.zeros(n)
+    vertical[R + 2] = vertical[V + 2] = vertical[BA + 2] = vertical[n_imu] = 1.0
+    return FilterState(
+        s=s0.copy(), aux=aux, P=model.P0.copy(), Kg=Kg, Ka=Ka, prev=np.empty(6),
+        th=np.empty(3), dvc=np.empty(3), C=np.empty((3, 3)), dv_n=np.empty(3), w_b=np.empty(3),
+        elapsed=np.zeros(1), sums_c=np.zeros((3, 3, 3)), dv_n_sum=np.zeros(3),
+        sums_gyro=np.zeros((3, 9)), A=np.zeros((n, n)), Phi=np.zeros((n, n)),
+        T=np.zeros((n, n)), T2=np.zeros((n, n)), W=np.zeros((4, 3, 3)), dx=np.zeros(n),
+        h_pred=np.zeros(6), H=np.zeros((6, n)), z=np.zeros(6), all_states=np.ones(n),
+        vertical=vertical, nu=np.zeros(6), work6=np.zeros(6), Kn6=np.zeros((n, 6)),
+        L6=np.zeros((6, 6)), work9=np.zeros(9), work10=np.zeros(10), v_before=np.zeros(3),
+        counts=np.zeros(2, np.int64))
+
+
+@njit(cache=True)
 def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
     """Navigate one run.
 
@@ -60,51 +93,30 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
         calibration: nominal state set to ``reset_state``, sensor-error estimates to zero).
     out : NavOutputs, the buffers filled.
     """
+    navigate_block(new_filter_state(s0, aux0, model), model, imu, gps, baro, schedule, out)
+
+
+@njit(cache=True)
+def navigate_block(st, model, imu, gps, baro, schedule, out):
+    """Navigate the next block of one run's samples from the carried FilterState ``st``
+    (updated in place): as :func:`navigate_run`, with every sample index of ``gps``,
+    ``baro`` and ``schedule`` counted from the block's first sample and ``out`` this block's
+    rows. Consecutive blocks give the whole record's numbers bit for bit."""
     n, n_imu = model.P0.shape[0], model.n_imu
-    s = s0.copy()
-    aux = aux0.copy()
-    P = model.P0.copy()
-    Kg = np.eye(3)
-    Ka = np.ones(3)
-    compensation(aux, Kg, Ka)
-    prev = np.empty(6)
-    th = np.empty(3)
-    dvc = np.empty(3)
-    C = np.empty((3, 3))
-    dv_n = np.empty(3)
-    w_b = np.empty(3)
-    elapsed = np.zeros(1)
-    sums_C = np.zeros((3, 3, 3))
-    dv_n_sum = np.zeros(3)
-    sums_gyro = np.zeros((3, 9))
-    A = np.zeros((n, n))
-    Phi = np.zeros((n, n))
-    T = np.zeros((n, n))
-    T2 = np.zeros((n, n))
-    W = np.zeros((4, 3, 3))
-    dx = np.zeros(n)
-    h_pred = np.zeros(6)
-    # one measurement buffer for both sensors: GPS uses 6 rows, baro 1
-    H = np.zeros((6, n))
-    z = np.zeros(6)
+    s, aux, P, Kg, Ka, prev = st.s, st.aux, st.P, st.Kg, st.Ka, st.prev
+    th, dvc, C, dv_n, w_b, elapsed = st.th, st.dvc, st.C, st.dv_n, st.w_b, st.elapsed
+    sums_C, dv_n_sum, sums_gyro = st.sums_c, st.dv_n_sum, st.sums_gyro
+    A, Phi, T, T2, W, dx, h_pred, H, z = st.A, st.Phi, st.T, st.T2, st.W, st.dx, st.h_pred, \
+        st.H, st.z
+    all_states, vertical, nu, work6, Kn6, L6 = st.all_states, st.vertical, st.nu, st.work6, \
+        st.Kn6, st.L6
+    work9, work10, v_before = st.work9, st.work10, st.v_before
     R_gps = np.diag(gps.r)
     R_baro = np.full((1, 1), baro.r)
-    # GPS corrects every state; the baro only the vertical channel (height, vertical velocity,
-    # the z accelerometer bias, the baro offset), so the horizontal channels stay
-    # free-inertial without GPS (an aircraft INS's separate baro-inertial loop)
-    all_states = np.ones(n)
-    vertical = np.zeros(n)
-    vertical[R + 2] = vertical[V + 2] = vertical[BA + 2] = vertical[n_imu] = 1.0
-    nu = np.zeros(6)
-    work6 = np.zeros(6)
-    Kn6 = np.zeros((n, 6))
-    L6 = np.zeros((6, 6))
-    work9 = np.zeros(9)
-    work10 = np.zeros(10)
-    v_before = np.zeros(3)
     gi, bi, oi = 0, 0, 0
     n_gps, n_baro, n_out = gps.idx.shape[0], baro.idx.shape[0], schedule.out_idx.shape[0]
-    gps_since_output = False
+    gps_since_output = st.counts[1] != 0
+    first = st.counts[0] == 0
     for k in range(imu.dt.shape[0]):
         dt = imu.dt[k]
         for i in range(3):
@@ -112,7 +124,7 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
             w_b[i] = imu.dtheta[k, i] - aux[AUX_BG + i] * dt
         for i in range(3):
             th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
-        if k == 0:
+        if first and k == 0:
             prev[:3] = th
             prev[3:] = dvc
         v_before[:] = s[3:6]
@@ -188,6 +200,8 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
             out.gps_used[oi] = gps_since_output
             gps_since_output = False
             oi += 1
+    st.counts[0] += imu.dt.shape[0]
+    st.counts[1] = 1 if gps_since_output else 0
 
 
 @njit(cache=True, parallel=True)

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from imu_emulator.flight.truth import Truth
-from imu_emulator.gps import fix_times
 from imu_emulator.scenario_schema import BaroConfig
 
 # ~1 m of offset drift over 20 min: pressure-vs-geodetic offsets move with the weather over
@@ -62,7 +61,36 @@ def make_baro(truth: Truth, config: BaroConfig, rng: np.random.Generator) -> Bar
     config : ``scenario.baro``.
     rng : the baro's generator.
     """
-    t = fix_times(truth, config.rate_hz)
-    reading = (np.interp(t, truth.time_s, truth.pressure_altitude_m) + config.bias_m
-               + config.noise_sigma_m * rng.standard_normal(t.size))
-    return BaroMeasurements(time_s=t, pressure_altitude_m=reading, sigma_m=config.noise_sigma_m)
+    stream = BaroStream(config, rng)
+    stream.add(truth)
+    return stream.readings()
+
+
+class BaroStream:
+    """:func:`make_baro` as the truth grows: :meth:`add` takes the truth so far (at least its
+    rows from the previous call's last on) and reads the epochs it newly covers, the noise
+    drawn in epoch order (the numbers of one draw over the whole flight)."""
+
+    def __init__(self, config: BaroConfig, rng: np.random.Generator) -> None:
+        self._config, self._rng = config, rng
+        self._next_j: float | None = None  # the next reading's number j (t = j / rate_hz)
+        self._times: list[np.ndarray] = []
+        self._readings: list[np.ndarray] = []
+
+    def add(self, truth: Truth) -> None:
+        rate_hz = self._config.rate_hz
+        if self._next_j is None:
+            self._next_j = np.ceil(truth.time_s[0] * rate_hz - 1e-9) + 0.0  # as fix_times
+        last = np.floor(truth.time_s[-1] * rate_hz + 1e-9)
+        t = np.arange(self._next_j, last + 1.0) / rate_hz
+        self._next_j = max(self._next_j, last + 1.0)
+        self._times.append(t)
+        self._readings.append(np.interp(t, truth.time_s, truth.pressure_altitude_m)
+                              + self._config.bias_m
+                              + self._config.noise_sigma_m * self._rng.standard_normal(t.size))
+
+    def readings(self) -> BaroMeasurements:
+        """The readings so far."""
+        return BaroMeasurements(time_s=np.concatenate(self._times),
+                                pressure_altitude_m=np.concatenate(self._readings),
+                                sigma_m=self._config.noise_sigma_m)

@@ -73,6 +73,48 @@ class NavOutputs(NamedTuple):
     gps_applied: np.ndarray  # (k,) bool, the fix passed the innovation test and was applied
 
 
+class FilterState(NamedTuple):
+    """What :func:`~imu_emulator.nav._kernels.navigate_block` carries from one block of IMU
+    samples to the next (:func:`~imu_emulator.nav._kernels.new_filter_state`): the estimate,
+    the covariance, the pending covariance sums, and every buffer the loop reuses, so blocks
+    navigated one after the other give the numbers of the whole record in one call."""
+
+    s: np.ndarray  # (10,) nominal state
+    aux: np.ndarray  # (19,) sensor-error and baro-offset estimates
+    P: np.ndarray  # (n, n) error covariance
+    Kg: np.ndarray  # (3, 3) gyro compensation of aux
+    Ka: np.ndarray  # (3,) accel compensation of aux
+    prev: np.ndarray  # (6,) previous compensated increments (coning and sculling)
+    th: np.ndarray  # (3,) compensated angle increment
+    dvc: np.ndarray  # (3,) compensated velocity increment
+    C: np.ndarray  # (3, 3) C_nb
+    dv_n: np.ndarray  # (3,) velocity increment, NED
+    w_b: np.ndarray  # (3,) scratch
+    elapsed: np.ndarray  # (1,) time since the last covariance propagation, s
+    sums_c: np.ndarray  # (3, 3, 3) interval sums of the propagation
+    dv_n_sum: np.ndarray  # (3,)
+    sums_gyro: np.ndarray  # (3, 9)
+    A: np.ndarray  # (n, n) scratch from here on
+    Phi: np.ndarray
+    T: np.ndarray
+    T2: np.ndarray
+    W: np.ndarray  # (4, 3, 3)
+    dx: np.ndarray  # (n,)
+    h_pred: np.ndarray  # (6,)
+    H: np.ndarray  # (6, n) one measurement buffer for both sensors: GPS uses 6 rows, baro 1
+    z: np.ndarray  # (6,)
+    all_states: np.ndarray  # (n,) correction mask of GPS
+    vertical: np.ndarray  # (n,) correction mask of the baro
+    nu: np.ndarray  # (6,)
+    work6: np.ndarray
+    Kn6: np.ndarray  # (n, 6)
+    L6: np.ndarray  # (6, 6)
+    work9: np.ndarray
+    work10: np.ndarray
+    v_before: np.ndarray  # (3,)
+    counts: np.ndarray  # (2,) int64: samples navigated, a GPS fix applied since the last output
+
+
 class KernelInputs(NamedTuple):
     """Everything :func:`~imu_emulator.nav._kernels.navigate_runs` reads, in its order."""
 

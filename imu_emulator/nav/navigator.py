@@ -158,11 +158,13 @@ def _epoch_indices(imu_time_s: np.ndarray, epoch_s: np.ndarray, t0: float) -> tu
     return keep, idx.astype(np.int64), np.maximum(imu_time_s[idx] - epoch_s[keep], 0.0)
 
 
-def output_indices(imu_time_s: np.ndarray, output_hz: float, t0: float) -> np.ndarray:
-    """IMU samples whose end is output: the first at or after each multiple of 1/output_hz."""
+def output_indices(imu_time_s: np.ndarray, output_hz: float, t0: float,
+                   after_s: float | None = None) -> np.ndarray:
+    """IMU samples whose end is output: the first at or after each multiple of 1/output_hz
+    (those after ``after_s``, the end of a previous block of the record, if given)."""
     epochs = np.arange(np.ceil(t0 * output_hz + 1e-6), np.floor(imu_time_s[-1] * output_hz
                                                                   + 1e-6) + 1) / output_hz
-    _, idx, _ = _epoch_indices(imu_time_s, epochs, t0)
+    _, idx, _ = _epoch_indices(imu_time_s, epochs, t0 if after_s is None else after_s)
     return np.unique(idx)
 
 
@@ -237,18 +239,19 @@ def _gps_z(gps: GpsFixes, keep: np.ndarray) -> np.ndarray:
     return np.column_stack([gps.lat_rad, gps.lon_rad, gps.alt_m, gps.v_n])[keep]
 
 
-def _solution(pk: _Packed, imu: ImuSamples, gps: GpsFixes, out: NavOutputs) -> NavSolution:
-    n_imu = pk.n_imu
+def _solution(n_imu: int, time_s: np.ndarray, innovation_time_s: np.ndarray,
+              out: NavOutputs) -> NavSolution:
+    """The NavSolution of one run's kernel outputs at the output times ``time_s``."""
     state, aux = out.state, out.aux
     sigma = np.sqrt(np.maximum(out.P, 0.0))
     return NavSolution(
-        time_s=imu.time_s[pk.out_idx], lat_rad=state[:, 0], lon_rad=state[:, 1],
+        time_s=time_s, lat_rad=state[:, 0], lon_rad=state[:, 1],
         alt_m=state[:, 2], v_n=state[:, 3:6], q_nb=state[:, 6:10], sigma_r_n=sigma[:, R_N],
         sigma_v_n=sigma[:, V_N], sigma_att_n=sigma[:, PSI], gyro_bias=aux[:, AUX_BG:AUX_BG + 3],
         sigma_gyro_bias=sigma[:, GYRO_BIAS], accel_bias=aux[:, AUX_BA:AUX_BA + 3],
         sigma_accel_bias=sigma[:, ACCEL_BIAS], extra_states=aux[:, AUX_SG:n_imu - NAV],
         sigma_extra=sigma[:, SG:n_imu], extra_names=extra_names(n_imu),
-        gps_used=out.gps_used, innovation_time_s=gps.time_s[pk.gps_keep],
+        gps_used=out.gps_used, innovation_time_s=innovation_time_s,
         innovation_std=out.innov, gps_applied=out.gps_applied, cov_r_n=out.cov_r,
         baro_offset_m=aux[:, AUX_BARO],
         sigma_baro_offset_m=sigma[:, n_imu])
@@ -364,8 +367,8 @@ def navigate_batch(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurem
         _kernels.navigate_run(*args.run(0), NavOutputs(*(field[0] for field in out)))
     else:
         _kernels.navigate_runs(*args, out)
-    return [_solution(pk, imu, gps[r], NavOutputs(*(field[r] for field in out)))
-            for r in range(runs)]
+    return [_solution(pk.n_imu, imu.time_s[pk.out_idx], gps[r].time_s[pk.gps_keep],
+                      NavOutputs(*(field[r] for field in out))) for r in range(runs)]
 
 
 def mechanize(imu: ImuSamples, init: NavState) -> np.ndarray:
@@ -382,3 +385,89 @@ def mechanize(imu: ImuSamples, init: NavState) -> np.ndarray:
                      np.ascontiguousarray(imu.dv_b, dtype=float),
                      np.ascontiguousarray(imu.dt_s, dtype=float), out)
     return out
+
+
+class NavigatorStream:
+    """:func:`navigate` block by block as the IMU record grows: each :meth:`add` navigates the
+    next IMU samples with the fixes and readings known so far from the kernel state the
+    previous block left (:func:`._kernels.navigate_block`), and :meth:`solution` joins the
+    blocks: the NavSolution :func:`navigate` gives for the whole record, bit for bit.
+
+    Every epoch is placed as the whole record places it (the first sample ending at or after
+    it), so a block takes the GPS fixes, baro readings and output epochs after its previous
+    block's last sample up to its own last; the caller hands it the fixes that reach the
+    filter (withheld epochs absent) up to that time. ``nav.coast_start = "truth"`` needs the
+    first outage's start (``outage_start_s``) and the truth up to the block's end.
+    """
+
+    def __init__(self, init: NavState, config: NavConfig, sigmas: ImuErrorSigmas,
+                 gps: GpsFixes, baro_sigma_m: float, t0: float, calibration_s: float) -> None:
+        n_imu = config.filter.states
+        if n_imu not in IMU_STATE_COUNTS:
+            raise ScenarioError(f"nav.filter.states = {n_imu}: must be one of 15, 21, 27")
+        self._config, self._t0, self._calibration_s = config, t0, calibration_s
+        q_diag, arw2, vrw2 = process_noise(n_imu, sigmas)
+        self._model = FilterModel(initial_covariance(config.filter, sigmas, baro_sigma_m),
+                                  q_diag, arw2, vrw2, n_imu, True,
+                                  1.0 / config.filter.covariance_rate_hz,
+                                  nis_gate(config.monitor.false_alarm_probability))
+        self._gps_r = np.maximum(np.concatenate([gps.sigma_r_n, gps.sigma_v_n])**2, R_FLOOR_M2)
+        self._lever_b = np.asarray(gps.lever_arm_b, dtype=float)
+        self._baro_r = max(baro_sigma_m**2, R_FLOOR_M2)
+        self._state = _kernels.new_filter_state(init.nominal(), init.aux(), self._model)
+        self._after_s: float | None = None  # the previous block's last sample end
+        self._times: list[np.ndarray] = []
+        self._outputs: list[NavOutputs] = []
+        self._fix_times: list[np.ndarray] = []
+
+    def add(self, imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements,
+            outage_start_s: float | None = None, truth: Truth | None = None) -> None:
+        """Navigate the next block ``imu`` (consecutive with the previous), ``gps`` and
+        ``baro`` holding at least every epoch up to its last sample's end."""
+        _check_imu(imu, batch=False)
+        lo = self._t0 if self._after_s is None else self._after_s
+        gps_keep, gps_idx, gps_tau = _epoch_indices(imu.time_s, gps.time_s, lo)
+        baro_keep, baro_idx, baro_tau = _epoch_indices(imu.time_s, np.where(
+            baro.time_s > self._calibration_s, baro.time_s, -np.inf), lo)
+        out_idx = output_indices(imu.time_s, self._config.output_hz, self._t0, self._after_s)
+        reset_idx, reset_state = -1, np.zeros(NOMINAL_SIZE)
+        if self._config.coast_start == "truth" and outage_start_s is not None:
+            _, idx, _ = _epoch_indices(imu.time_s, np.array([outage_start_s]), lo)
+            if idx.size:
+                if truth is None:
+                    raise ValueError("nav.coast_start = 'truth' needs the truth")
+                reset_idx = int(idx[0])
+                reset_state = state_from_truth(truth, float(imu.time_s[reset_idx])).nominal()
+        n_gps, m, n = int(gps_keep.sum()), out_idx.size, self._model.n_imu + 1
+        out = NavOutputs(state=np.zeros((m, NOMINAL_SIZE)), aux=np.zeros((m, AUX_SIZE)),
+                         P=np.zeros((m, n)), cov_r=np.zeros((m, 3, 3)),
+                         gps_used=np.zeros(m, dtype=np.bool_), innov=np.full((n_gps, 6), np.nan),
+                         gps_applied=np.zeros(n_gps, dtype=np.bool_))
+        _kernels.navigate_block(
+            self._state, self._model,
+            Increments(np.ascontiguousarray(imu.dt_s, dtype=float),
+                       np.ascontiguousarray(imu.dtheta_b, dtype=float),
+                       np.ascontiguousarray(imu.dv_b, dtype=float)),
+            GpsEpochs(gps_idx, gps_tau, np.ascontiguousarray(_gps_z(gps, gps_keep)),
+                      self._gps_r, self._lever_b),
+            BaroEpochs(baro_idx, baro_tau, np.ascontiguousarray(
+                baro.pressure_altitude_m[baro_keep]), self._baro_r),
+            Schedule(out_idx, reset_idx, reset_state), out)
+        self._after_s = float(imu.time_s[-1])
+        self._times.append(imu.time_s[out_idx])
+        self._outputs.append(out)
+        self._fix_times.append(gps.time_s[gps_keep])
+
+    def took_fixes_of(self, gps: GpsFixes) -> bool:
+        """Whether the fixes the blocks took are those :func:`navigate` takes from ``gps``
+        over the samples navigated so far."""
+        keep = (gps.time_s > self._t0 + _kernels.EPOCH_TOL_S) & (
+            gps.time_s <= self._after_s + _kernels.EPOCH_TOL_S)
+        return np.array_equal(np.concatenate(self._fix_times), gps.time_s[keep])
+
+    def solution(self) -> NavSolution:
+        """The blocks navigated so far as one NavSolution."""
+        return _solution(self._model.n_imu, np.concatenate(self._times),
+                         np.concatenate(self._fix_times),
+                         NavOutputs(*(np.concatenate(rows) for rows in zip(*self._outputs,
+                                                                           strict=True))))
