@@ -2,15 +2,17 @@
 
 The log is opened before JSBSim starts; the flight is written part by part while JSBSim flies
 (:data:`imu_emulator.flight.session.STREAM_S`), from a process of its own on a machine with a
-second core (:mod:`imu_emulator.flying_process`), the IMU measured part by part beside it, every
-later stage's values as soon as the stage returns. A fault, Ctrl-C or SIGTERM at any point
-leaves a valid, closed MCAP holding all that was computed, ending with an ``error:<reason>``
-event; a non-finite value in any stage's output is such a fault (``error:diverged``): it is not
-written and ends the run. A failed write leaves the log unfinished
-(:class:`~imu_emulator.errors.LogWriteError`). ``imu-emulator run`` (:func:`run_scenario`)
-writes it all under the partial names of :mod:`.run_files` and replaces the previous
-``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``nav``, ``integrity``,
-``timing``) only when the run ends without an error.
+second core (:mod:`imu_emulator.flying_process`); the IMU, the GPS fixes, the baro readings and
+the navigation computed part by part beside it (:mod:`imu_emulator.nav_beside`, one part
+behind), so after the last JSBSim step only the last part's navigation, the integrity epochs and
+the later channels remain, each stage's values written as soon as the stage returns. A fault,
+Ctrl-C or SIGTERM at any point leaves a valid, closed MCAP holding all that was computed, ending
+with an ``error:<reason>`` event; a non-finite value in any stage's output is such a fault
+(``error:diverged``): it is not written and ends the run. A failed write leaves the log
+unfinished (:class:`~imu_emulator.errors.LogWriteError`). ``imu-emulator run``
+(:func:`run_scenario`) writes it all under the partial names of :mod:`.run_files` and replaces
+the previous ``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``nav``,
+``integrity``, ``timing``) only when the run ends without an error.
 """
 
 import importlib
