@@ -1,14 +1,15 @@
 """GPS fixes, baro readings and the navigator part by part beside the flight.
 
-Each truth part the flight hands over gives its GPS fixes and baro readings (the noise drawn
-in epoch order: the numbers of one draw over the whole flight), and the IMU block measured on
-the part before it is navigated (:class:`~imu_emulator.nav.navigator.NavigatorStream`) with
-the fixes that reach the filter as far as the events flown so far tell. One part of lag: an
-outage bound's event is known by the time the block after it is navigated. After the last
-JSBSim step only the last part's block remains; :meth:`NavBeside.finish` navigates it with the
-outages resolved on the whole flight's events and gives what the whole-record stages give, bit
-for bit (checked: a fix fed to the filter that the resolved outages withhold, or the reverse,
-sends the record through :func:`~imu_emulator.nav.navigator.navigate` whole instead).
+Each truth part the flight hands over gives its GPS fixes and baro readings (the noise drawn in
+epoch order: the numbers of one draw over the whole flight), and the IMU block measured on the
+part before it is navigated (:class:`~imu_emulator.nav.navigator.NavigatorStream`) with the
+fixes that reach the filter as far as the events flown so far tell. One part of lag: an outage
+bound's event is known by the time the block after it is navigated. After the last JSBSim step
+only the last part's block remains; :meth:`NavBeside.finish` navigates it with the outages
+resolved on the whole flight's events and gives what the whole-record stages give, bit for bit
+(checked: a fix fed to the filter that the resolved outages withhold, or the reverse, or a coast
+start made at another time (or not made), sends the record through
+:func:`~imu_emulator.nav.navigator.navigate` whole instead).
 """
 
 from collections import deque
@@ -61,7 +62,7 @@ class NavBeside:
         for block in self._pending:
             self._navigate(block, gps, truth)
         self._pending = []
-        if self._whole or self._nav is None or not self._nav.took_fixes_of(gps):
+        if self._whole or self._nav is None or not self._nav.navigated_as(gps):
             init = initial_state(truth, imu, baro, self._s.nav, self._sigmas,
                                  stage_rng(self._s.seed, "nav_init"))
             return gps, baro, navigate(imu, gps, baro, init, self._s.nav, self._sigmas,

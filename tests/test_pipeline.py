@@ -193,13 +193,16 @@ def test_the_run_navigates_beside_the_flight_the_numbers_of_the_whole_record(bot
         assert result.nav.time_s.size > 1000 and (~result.nav.gps_applied).sum() < 5
 
 
-@pytest.mark.parametrize("overrides", [[], ["nav.coast_start=\"filter\"", "nav.output_hz=4",
-                                            "gps.rate_hz=3", "baro.rate_hz=0.7"]])
-def test_gps_baro_and_nav_part_by_part_are_the_whole_records(both, overrides):
+@pytest.mark.parametrize(("overrides", "events_late"), [
+    ([], False), (["nav.coast_start=\"filter\"", "nav.output_hz=4", "gps.rate_hz=3",
+                   "baro.rate_hz=0.7"], False), ([], True)])
+def test_gps_baro_and_nav_part_by_part_are_the_whole_records(both, overrides, events_late):
     """NavBeside fed the flight's parts as the run feeds them navigates every part but the
     last beside the flight (one part of lag for the outage events), and ends with the
     whole-record fixes (the GPS noise drawn part by part is the one big draw), readings and
-    solution bit for bit; odd rates put epochs across the part boundaries."""
+    solution bit for bit; odd rates put epochs across the part boundaries. Events handed over
+    only at the end (the outage then unknown to the blocks) are caught: the record is
+    navigated whole, to the same numbers."""
     flight = both[False][0].flight
     s = scenario_io.load(DEFAULT, SHORT + overrides)
     truth = flight.truth
@@ -208,16 +211,17 @@ def test_gps_baro_and_nav_part_by_part_are_the_whole_records(both, overrides):
     beside, blocks, flown = NavBeside(s, assumed_sigmas(s)), [], ()
     parts = _parts(truth)
     for part in parts:
-        flown = tuple(e for e in flight.events if e.time_s <= part.time_s[-1])
+        flown = tuple(e for e in flight.events if e.time_s <= part.time_s[-1]
+                      and not events_late)
         ideal = increments.add(part)
         block = None if ideal is None else imu_stream.add(ideal)
         blocks.append(block)
         beside.add(part, block, flown)
-    assert len(parts) >= 10 and flown == flight.events
+    assert len(parts) >= 10 and flown == (() if events_late else flight.events)
     imu = ImuSamples(*(np.concatenate([getattr(b, f.name) for b in blocks if b is not None])
                        for f in fields(ImuSamples)))
     gps, baro, nav = beside.finish(truth, imu, flight.events)
-    assert beside.navigated_beside
+    assert beside.navigated_beside != events_late
     whole_gps, whole_baro, whole_nav = _whole_record(s, truth, flight.events, imu)
     _same_arrays(gps, whole_gps)
     _same_arrays(baro, whole_baro)
@@ -242,5 +246,5 @@ def test_navigator_blocks_of_any_size_give_the_whole_records_navigation(both):
     for a, b in zip([0, *cuts[:-1]], cuts, strict=True):
         stream.add(ImuSamples(*(getattr(imu, f.name)[a:b] for f in fields(ImuSamples))), gps,
                    baro, float(gps.outages[0, 0]), truth)
-    assert stream.took_fixes_of(gps)
+    assert stream.navigated_as(gps)
     _same_arrays(stream.solution(), whole)

@@ -419,6 +419,7 @@ class NavigatorStream:
         self._times: list[np.ndarray] = []
         self._outputs: list[NavOutputs] = []
         self._fix_times: list[np.ndarray] = []
+        self._coast_s: list[float] = []  # the outage start the coast reset was made at
 
     def add(self, imu: ImuSamples, gps: GpsFixes, baro: BaroMeasurements,
             outage_start_s: float | None = None, truth: Truth | None = None) -> None:
@@ -437,6 +438,7 @@ class NavigatorStream:
                 if truth is None:
                     raise ValueError("nav.coast_start = 'truth' needs the truth")
                 reset_idx = int(idx[0])
+                self._coast_s.append(outage_start_s)
                 reset_state = state_from_truth(truth, float(imu.time_s[reset_idx])).nominal()
         n_gps, m, n = int(gps_keep.sum()), out_idx.size, self._model.n_imu + 1
         out = NavOutputs(state=np.zeros((m, NOMINAL_SIZE)), aux=np.zeros((m, AUX_SIZE)),
@@ -458,12 +460,17 @@ class NavigatorStream:
         self._outputs.append(out)
         self._fix_times.append(gps.time_s[gps_keep])
 
-    def took_fixes_of(self, gps: GpsFixes) -> bool:
-        """Whether the fixes the blocks took are those :func:`navigate` takes from ``gps``
-        over the samples navigated so far."""
-        keep = (gps.time_s > self._t0 + _kernels.EPOCH_TOL_S) & (
-            gps.time_s <= self._after_s + _kernels.EPOCH_TOL_S)
-        return np.array_equal(np.concatenate(self._fix_times), gps.time_s[keep])
+    def navigated_as(self, gps: GpsFixes) -> bool:
+        """Whether the blocks took the fixes and the coast start that :func:`navigate` takes
+        from ``gps`` (its outages resolved) over the samples navigated so far."""
+        def inside(t: np.ndarray) -> np.ndarray:
+            return (t > self._t0 + _kernels.EPOCH_TOL_S) & (
+                t <= self._after_s + _kernels.EPOCH_TOL_S)
+
+        coast = gps.outages[:1, 0] if self._config.coast_start == "truth" else np.empty(0)
+        coast = coast[inside(coast)]
+        return np.array_equal(np.concatenate(self._fix_times), gps.time_s[inside(
+            gps.time_s)]) and np.array_equal(coast, np.array(self._coast_s))
 
     def solution(self) -> NavSolution:
         """The blocks navigated so far as one NavSolution."""
