@@ -33,8 +33,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 SHORT = ["hold.cycles=1", "approach.minutes_to_fix=0.5", 'name="hold"']
 TWO_CYCLES = ["hold.cycles=2", "approach.minutes_to_fix=0.5", 'name="hold"']
-# a 27-state filter propagated at the IMU rate: ~0.5 s of navigation after the flight
-SLOW_NAV = SHORT + ["nav.filter.states=27", "nav.filter.covariance_rate_hz=100"]
+# the navigation is computed beside the flight; what follows /imu in the log is the last part's
+# navigation and the navigation channels: with a 27-state filter output at the IMU rate over
+# four cycles, long enough for a signal sent once /imu is seen on disk
+SLOW_NAV = ["hold.cycles=4", "approach.minutes_to_fix=0.5", 'name="hold"',
+            "nav.filter.states=27", "nav.filter.covariance_rate_hz=100", "nav.output_hz=100"]
 POLL_S = 0.02
 KILL_WITHIN_S = 0.5  # a signal is sent at most this long after what the test saw on disk
 EPOCH_NS = epoch_ns(scenario_io.load(DEFAULT).epoch_utc)
@@ -176,7 +179,7 @@ def signal_mid_flight(proc: subprocess.Popen, out: Path) -> None:
 
 
 def signal_after_flight(proc: subprocess.Popen, out: Path) -> None:
-    """Once the IMU is logged: the navigator is running."""
+    """Once the IMU is logged: the last navigation and its channels are being written."""
     wait_until(proc, lambda: has_topic(out / "hold.partial.mcap", "/imu"), "/imu")
 
 
@@ -202,7 +205,7 @@ def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
         assert 0.0 < log.truth_state.time_s[-1] < 270.0
         assert not any(e.message == "hold_exit" for e in log.events)
     if when is signal_after_flight:
-        assert log.truth_state.time_s[-1] == pytest.approx(270.1, abs=0.2)
+        assert log.truth_state.time_s[-1] == pytest.approx(990.2, abs=0.2)  # four cycles
         assert len(log.imu) > 0 and len(log.nav) == 0
 
 
