@@ -3,7 +3,8 @@ rate, GPS and baro corrections at their epochs, closed-loop feedback and output,
 (:func:`navigate_run`; block by block from a carried state: :func:`navigate_block`) or many
 in parallel (:func:`navigate_runs`, ``prange`` over runs).
 
-All buffers are allocated once per run, before the loop; the loop allocates nothing.
+All buffers are allocated once per run (:func:`new_filter_state`, carried from block to block),
+before the loop; the loop allocates nothing.
 
 numba's on-disk cache keys a kernel on its own source file only: after editing
 ``_strapdown_kernels.py`` or ``_eskf_kernels.py``, delete ``imu_emulator/nav/__pycache__`` or
