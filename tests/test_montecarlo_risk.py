@@ -1,6 +1,7 @@
 """The linear risk engine against the full engine on one real (short) JSBSim hold: the map
 reproduces full navigations of units at 3, 6 and 10 sigma (the linearization error), its noise
-part has the spread of fresh realizations, its tail agrees with the full engine's plain Monte
+part (covariance analysis of every random process along the flight) has the covariance of
+full-engine realizations, its tail agrees with the full engine's plain Monte
 Carlo (P ~ 1e-2; slow: 1e-3) and with the full engine's importance sampling at ~1e-5, and the
 spec inversion's answer is confirmed by the full engine."""
 
@@ -92,19 +93,42 @@ def test_map_of_the_engines_own_runs(case):
     np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
 
 
-def test_noise_part_has_the_spread_of_fresh_realizations(noisy):
-    """The map's noise covariance (64 realizations) against 64 others at the outage end: the
-    variance ratio inside the F(64, 64) 99.9% interval, per axis."""
-    _, population, shared, lmap = noisy
-    assert lmap.noise.shape[2] == 64
-    runs = np.arange(64)
-    centers = unit_values(population, np.zeros((64, len(lmap.names))))
-    fresh = outage_errors(shared, centers, 64, runs)[:, lmap.end_row] - lmap.center[
-        lmap.end_row]
-    ratio = np.diag(lmap.covariance(lmap.end_row) - lmap.J[lmap.end_row] @ lmap.J[
-        lmap.end_row].T) / np.mean(fresh**2, axis=0)
-    lo, hi = stats.f.ppf([0.0005, 0.9995], 64, 64)
-    assert np.all((lo < ratio) & (ratio < hi)), ratio
+NOISE_PROCESSES = {"gyro": {"random_walk_deg_rh": [0.05] * 3, "bias_instability_deg_h": [0.5] * 3,
+                            "bias_correlation_s": 60.0, "rate_random_walk_deg_h_rh": [2.0] * 3},
+                   "accel": {"random_walk_mps_rh": [0.05] * 3, "bias_instability_ug": [300.0] * 3,
+                             "bias_correlation_s": 100.0, "rate_random_walk_ug_rh": [100.0] * 3}}
+ENSEMBLE = 128
+
+
+@pytest.mark.parametrize("navigator", ["filter", "free_inertial"])
+def test_noise_covariance_against_full_engine_ensemble(flight, navigator):
+    """The covariance analysis (every random process: ARW, VRW, Gauss-Markov and rate random
+    walk on both sensors) against 128 realizations navigated by the full engine: at the outage
+    start, a third in and its end, per axis, the ensemble's mean square over the exact
+    variance inside the chi^2(128) / 128 99.9% interval; the correlation between the end and
+    the third-in row inside the Fisher-z 99.9% interval; the joint noise columns reproduce the
+    exact covariance at the end row."""
+    s = short_scenario(navigator, NOISE_PROCESSES,
+                       {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4}}})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    lmap = linear_map(shared, population)
+    assert lmap.navigations == 13
+    centers = unit_values(population, np.zeros((ENSEMBLE, len(lmap.names))))
+    fresh = outage_errors(shared, centers, ENSEMBLE, np.arange(ENSEMBLE)) - lmap.center
+    lo, hi = stats.chi2.ppf([0.0005, 0.9995], ENSEMBLE) / ENSEMBLE
+    mid, end = len(lmap.time_s) // 3, lmap.end_row
+    for k in (0, mid, end):
+        ratio = np.mean(fresh[:, k] ** 2, axis=0) / np.diag(lmap.noise_cov[k])
+        assert np.all((lo < ratio) & (ratio < hi)), (k, ratio)
+    n_end, n_mid = lmap.noise[end], lmap.noise[mid]
+    np.testing.assert_allclose(n_end @ n_end.T, lmap.noise_cov[end], rtol=1e-6)
+    for axis in (0, 1):
+        exact = (n_end[axis] @ n_mid[axis]) / np.sqrt(lmap.noise_cov[end][axis, axis]
+                                                      * lmap.noise_cov[mid][axis, axis])
+        seen = np.corrcoef(fresh[:, end, axis], fresh[:, mid, axis])[0, 1]
+        half = stats.norm.ppf(0.9995) / np.sqrt(ENSEMBLE - 3)
+        assert abs(np.arctanh(seen) - np.arctanh(exact)) < half, (axis, seen, exact)
 
 
 def hal_for(lmap, risk: float) -> float:

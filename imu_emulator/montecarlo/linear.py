@@ -17,16 +17,19 @@ initial-state draw), and n_k the part driven by the IMU's random processes.
   and one at z_j = -1, (e(+1) - e(-1)) / 2 (exact for a linear error; the second difference
   (e(+1) + e(-1) - 2 m) / 2, reported as ``curvature_m``, is the quadratic part at 1 sigma).
 - **Noise**: the IMU's random processes (ARW/VRW, Gauss-Markov bias instability, rate random
-  walks) are navigated by the full engine itself over ``noise_runs`` realizations of the
-  center unit; n^(i) = e^(i) - m are zero-mean draws of the noise-driven error at every row,
-  jointly over the rows, and the noise part is represented by the columns n^(i) / sqrt(K) with
-  K standard normal draws: a Gaussian with the ensemble covariance (1/K) sum n n^T at every
-  row and between rows (the covariance is known to mean zero, so no mean is subtracted). This
-  is the navigator's own propagation of the noise, not a separate covariance model: it
-  includes whatever the filter does with GPS before the outage. Its covariance is a sample
-  estimate: relative standard error sqrt(2 / K) on a variance. GPS, baro and initial-state
-  noise are the scenario's single draw shared by every unit (as in the full engine's
-  population), so they are part of m.
+  walks) by linear covariance analysis along the flown trajectory
+  (:mod:`._covariance_kernels`): the navigator's filter is flown once over the center unit,
+  and beside its own covariance the true covariance of its error driven by the IMU's real
+  processes is propagated with the filter's own transition matrices and gains (Joseph form,
+  the filter's belief being whatever the scenario's assumed IMU makes it), so the noise
+  covariance ``noise_cov`` at every outage row is exact for the linear model (Maybeck 1979,
+  vol. 1, ch. 6, covariance analysis of a suboptimal filter). The joint covariance of the
+  north and east error over :data:`NOISE_GRID` rows of the outage is factored by its
+  eigenvectors into ``noise`` columns (K standard normal draws, the components holding all
+  but :data:`NOISE_TRUNCATION` of its trace), linear in time between the grid rows: the
+  largest-error-over-the-outage sampler draws the noise jointly over the rows from them.
+  GPS, baro and initial-state noise are the scenario's single draw shared by every unit (as
+  in the full engine's population), so they are part of m.
 """
 
 import dataclasses
@@ -34,12 +37,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imu_emulator.imu import ImuModel
+from imu_emulator.montecarlo._covariance_kernels import true_covariance_run
 from imu_emulator.montecarlo.engine import Shared, batch_imu, outage_north_east
 from imu_emulator.montecarlo.population import Population, run_models
 from imu_emulator.nav import navigate_batch
+from imu_emulator.nav.navigator import RUN_AXIS_ARGS, batch_kernel_inputs
 
-NOISE_RUNS = 64  # realizations of the random processes (variance to sqrt(2/64) = 18%)
-NOISE_RUN_OFFSET = 1 << 40  # run indices of the noise ensemble, apart from any Monte Carlo's
+NOISE_GRID = 400  # outage rows of the joint noise covariance
+NOISE_TRUNCATION = 1e-9  # share of its trace the dropped eigencomponents may hold
 BATCH_RUNS = 16  # navigations held at once (6 MB of increments each for the default hold)
 
 
@@ -56,6 +62,9 @@ class LinearMap:
         ``uniform``.
     noise : (w, 2, K) noise columns (K standard normal draws), m; K = 0 without random
         processes.
+    noise_cov : (w, 2, 2) exact covariance of the noise-driven error at every row, m^2.
+    filter_cov : (w, 2, 2) the filter's own north-east position covariance at the rows, m^2
+        (None free-inertial).
     curvature_m : (D,) largest |e(+1) + e(-1) - 2 m| / 2 over the rows, m.
     navigations : full-engine navigations it took.
     """
@@ -67,6 +76,8 @@ class LinearMap:
     names: tuple[str, ...]
     dists: tuple[str, ...]
     noise: np.ndarray
+    noise_cov: np.ndarray
+    filter_cov: np.ndarray | None
     curvature_m: np.ndarray
     navigations: int
 
@@ -82,8 +93,8 @@ class LinearMap:
 
     def covariance(self, row: int) -> np.ndarray:
         """(2, 2) covariance of the error at a row when every element is normal, m^2."""
-        J, n = self.J[row], self.noise[row]
-        return J @ J.T + n @ n.T
+        J = self.J[row]
+        return J @ J.T + self.noise_cov[row]
 
 
 def _element_slots(population: Population) -> list[tuple[str, tuple[int, ...], str, str]]:
@@ -127,10 +138,50 @@ def outage_errors(shared: Shared, values: dict[str, np.ndarray], count: int,
     return np.concatenate(out)
 
 
-def linear_map(shared: Shared, population: Population, *, noise_runs: int = NOISE_RUNS
-               ) -> LinearMap:
+def _sensor_noise(model: ImuModel) -> tuple[np.ndarray, ...]:
+    """White-noise PSDs (3,) gyro and accel; Gauss-Markov sigma, tau and rate random walk (6,),
+    gyro then accel axes."""
+    g, a = model.gyro, model.accel
+    return (g.random_walk**2, a.random_walk**2,
+            np.concatenate([g.bias_instability, a.bias_instability]),
+            np.repeat([g.bias_correlation_s, a.bias_correlation_s], 3).astype(float),
+            np.concatenate([g.rate_random_walk, a.rate_random_walk]))
+
+
+def noise_covariance(shared: Shared, population: Population
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(w, 2, 2) true covariance of the noise-driven north, east error at the outage rows,
+    (w, 2, K) its noise columns and (w, 2, 2) the filter's own position covariance, by one
+    covariance-analysis flight of the center unit (module docstring)."""
+    w = len(shared.rows)
+    center = unit_values(population, np.zeros((1, len(_element_slots(population)))))
+    quiet = dataclasses.replace(shared, noise_model=None)
+    imu = batch_imu(quiet, np.zeros(1, dtype=np.int64),
+                    run_models(shared.scenario.imu, center, 1))
+    args = list(batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
+                                    shared.scenario.nav, shared.sigmas,
+                                    use_filter=shared.use_filter, coast=shared.coast))
+    for i in RUN_AXIS_ARGS:
+        args[i] = args[i][0]
+    grid = np.unique(np.r_[np.linspace(0, w - 1, min(w, NOISE_GRID)).round(), shared.end_row]
+                     ).astype(np.int64)
+    cov, filter_cov = np.zeros((w, 2, 2)), np.zeros((w, 2, 2))
+    cross = np.zeros((grid.size, 2, grid.size, 2))
+    true_covariance_run(*args, *_sensor_noise(shared.noise_model),
+                        np.ascontiguousarray(shared.rows, dtype=np.int64), grid, cov, cross,
+                        filter_cov)
+    lam, vec = np.linalg.eigh(cross.reshape(2 * grid.size, 2 * grid.size))
+    keep = np.cumsum(lam) > NOISE_TRUNCATION * lam.sum()  # ascending: drop the smallest
+    cols = (vec[:, keep] * np.sqrt(lam[keep])).reshape(grid.size, 2, -1)
+    t, tg = shared.out_time_s[shared.rows], shared.out_time_s[shared.rows][grid]
+    noise = np.stack([[np.interp(t, tg, cols[:, c, j]) for j in range(cols.shape[2])]
+                      for c in range(2)], axis=0).transpose(2, 0, 1)
+    return cov, noise, filter_cov
+
+
+def linear_map(shared: Shared, population: Population) -> LinearMap:
     """The map of ``population`` over the prepared flight (module docstring): 1 + 2 D
-    navigations, plus ``noise_runs`` if the IMU has random processes."""
+    navigations, plus one covariance-analysis flight if the IMU has random processes."""
     slots = _element_slots(population)
     D = len(slots)
     z = np.zeros((1 + 2 * D, D))
@@ -141,19 +192,15 @@ def linear_map(shared: Shared, population: Population, *, noise_runs: int = NOIS
     J = np.moveaxis(0.5 * (plus - minus), 0, 2) if D else np.zeros((*center.shape, 0))
     curvature = (np.abs(0.5 * (plus + minus) - center).max(axis=(1, 2)) if D
                  else np.zeros(0))
-    navigations = len(z)
-    if shared.noise_model is not None and noise_runs > 0:
-        runs = NOISE_RUN_OFFSET + np.arange(noise_runs)
-        centers = unit_values(population, np.zeros((noise_runs, D)))
-        n = outage_errors(shared, centers, noise_runs, runs) - center
-        noise = np.moveaxis(n, 0, 2) / np.sqrt(noise_runs)
-        navigations += noise_runs
+    if shared.noise_model is not None:
+        noise_cov, noise, filter_cov = noise_covariance(shared, population)
     else:
-        noise = np.zeros((*center.shape, 0))
+        noise_cov, noise = np.zeros((*center.shape, 2)), np.zeros((*center.shape, 0))
+        filter_cov = None
     return LinearMap(time_s=shared.out_time_s[shared.rows], end_row=shared.end_row,
                      center=center, J=J, names=tuple(s[2] for s in slots),
-                     dists=tuple(s[3] for s in slots), noise=noise, curvature_m=curvature,
-                     navigations=navigations)
+                     dists=tuple(s[3] for s in slots), noise=noise, noise_cov=noise_cov,
+                     filter_cov=filter_cov, curvature_m=curvature, navigations=len(z))
 
 
-__all__ = ["LinearMap", "linear_map", "outage_errors", "unit_values"]
+__all__ = ["LinearMap", "linear_map", "noise_covariance", "outage_errors", "unit_values"]

@@ -95,10 +95,11 @@ def _sampled(lmap: LinearMap, rows: slice | np.ndarray, hal_m: float,
 
 
 def _gaussian_at(lmap: LinearMap, row: int, hal_m: float) -> TailProbability:
-    """The exact tail at a row, the uniform elements (if any) by a Gaussian of their
-    variance."""
-    J_n, J_u = _split(lmap)
-    cov = J_n[row] @ J_n[row].T + UNIFORM_VARIANCE * J_u[row] @ J_u[row].T
+    """The exact tail at a row (the noise by its exact covariance), the uniform elements (if
+    any) by a Gaussian of their variance."""
+    normal = np.array([d == "normal" for d in lmap.dists], dtype=bool)
+    J_n, J_u = lmap.J[row][:, normal], lmap.J[row][:, ~normal]
+    cov = J_n @ J_n.T + lmap.noise_cov[row] + UNIFORM_VARIANCE * J_u @ J_u.T
     return gaussian_tail(lmap.center[row], cov, hal_m)
 
 
@@ -222,7 +223,7 @@ def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float) -> dict:
     """The linear engine's answer as a JSON-ready dict."""
     end = lmap.J[lmap.end_row]  # (2, D) m per standard draw at the outage end
     return {"engine": "linear", "hal_m": risk.hal_m, "navigations": lmap.navigations,
-            "noise_realizations": int(lmap.noise.shape[2]),
+            "noise_components": int(lmap.noise.shape[2]),
             "p_exceed_at_outage_end": vars(risk.at_end),
             "p_exceed_at_worst_epoch": vars(risk.at_worst),
             "worst_epoch_time_s": risk.worst_time_s,
@@ -237,8 +238,9 @@ def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float) -> dict:
 
 def linear_report_text(doc: dict) -> str:
     """The linear engine's report as printed by ``montecarlo --engine linear``."""
-    lines = [f"linear engine: {doc['navigations']} full navigations "
-             f"({doc['noise_realizations']} of them noise realizations), {doc['wall_s']:.1f} s"]
+    lines = [f"linear engine: {doc['navigations']} full navigations, random processes by "
+             f"covariance analysis ({doc['noise_components']} joint components), "
+             f"{doc['wall_s']:.1f} s"]
     for label, key in (("at outage end", "p_exceed_at_outage_end"),
                        (f"at worst epoch {doc['worst_epoch_time_s']:.0f} s",
                         "p_exceed_at_worst_epoch"),

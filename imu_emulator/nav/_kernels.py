@@ -48,6 +48,41 @@ def _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, n_imu, q_diag, arw2, v
 
 
 @njit(cache=True)
+def compensate(dtheta_k, dv_k, aux, Kg, Ka, dt, th, dvc, w_b):
+    """The sample's compensated increments th, dvc (3,) from the raw ones (w_b: scratch)."""
+    for i in range(3):
+        dvc[i] = (dv_k[i] - aux[3 + i] * dt) * Ka[i]
+        w_b[i] = dtheta_k[i] - aux[i] * dt
+    for i in range(3):
+        th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
+
+
+@njit(cache=True)
+def gps_innovation(s, C, Kg, th, dt, lever_b, n_imu, fix, tau, v_before, w_b, h_pred, H, z):
+    """The GPS fix ``fix`` (6,) as an innovation z (6,) at the fix time (position back by v
+    tau, velocity by a tau) with its Jacobian H (6, n) (:func:`gps_model`)."""
+    quat_dcm_into(s[6], s[7], s[8], s[9], C)
+    for i in range(3):
+        w_b[i] = th[i] / dt
+    gps_model(s, C, Kg, w_b, lever_b, n_imu, h_pred, H)
+    r_n, r_e = radii_of_curvature(s[0])
+    z[0] = (fix[0] - h_pred[0]) * (r_n + s[2]) + s[3] * tau
+    z[1] = (fix[1] - h_pred[1]) * (r_e + s[2]) * np.cos(s[0]) + s[4] * tau
+    z[2] = -(fix[2] - h_pred[2]) + s[5] * tau
+    for i in range(3):
+        z[3 + i] = fix[3 + i] - h_pred[3 + i] + (s[3 + i] - v_before[i]) / dt * tau
+
+
+@njit(cache=True)
+def baro_innovation(s, aux, reading, tau, n_imu, H, z):
+    """Pressure altitude = h + offset (+ noise), h at the reading time: z[0] and H[0]."""
+    z[0] = reading - (s[2] + s[5] * tau + aux[AUX_OFFSET])
+    H[0, :] = 0.0
+    H[0, R + 2] = -1.0
+    H[0, n_imu] = 1.0
+
+
+@njit(cache=True)
 def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta, dv,
                  gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau, baro_z, baro_r,
                  cov_dt, out_idx, nis_gate, reset_idx, reset_state, out_state, out_aux, out_P,
@@ -123,11 +158,7 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
     gps_since_output = False
     for k in range(dt_imu.shape[0]):
         dt = dt_imu[k]
-        for i in range(3):
-            dvc[i] = (dv[k, i] - aux[3 + i] * dt) * Ka[i]
-            w_b[i] = dtheta[k, i] - aux[i] * dt
-        for i in range(3):
-            th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
+        compensate(dtheta[k], dv[k], aux, Kg, Ka, dt, th, dvc, w_b)
         if k == 0:
             prev[:3] = th
             prev[3:] = dvc
@@ -151,30 +182,14 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
             while gps_now or baro_now:
                 if gps_now:
                     m = 6
-                    tau = gps_tau[gi]
-                    quat_dcm_into(s[6], s[7], s[8], s[9], C)
-                    for i in range(3):
-                        w_b[i] = th[i] / dt
-                    gps_model(s, C, Kg, w_b, lever_b, n_imu, h_pred, H)
-                    r_n, r_e = radii_of_curvature(s[0])
-                    # innovation at the fix time: position back by v tau, velocity by a tau
-                    z[0] = (gps_z[gi, 0] - h_pred[0]) * (r_n + s[2]) + s[3] * tau
-                    z[1] = (gps_z[gi, 1] - h_pred[1]) * (r_e + s[2]) * np.cos(s[0]) \
-                        + s[4] * tau
-                    z[2] = -(gps_z[gi, 2] - h_pred[2]) + s[5] * tau
-                    for i in range(3):
-                        z[3 + i] = gps_z[gi, 3 + i] - h_pred[3 + i] \
-                            + (s[3 + i] - v_before[i]) / dt * tau
+                    gps_innovation(s, C, Kg, th, dt, lever_b, n_imu, gps_z[gi], gps_tau[gi],
+                                   v_before, w_b, h_pred, H, z)
                     Rm = R_gps
                     mask = all_states
                     gate = nis_gate
                 else:
                     m = 1
-                    # pressure altitude = h + offset (+ noise); h at the reading time
-                    z[0] = baro_z[bi] - (s[2] + s[5] * baro_tau[bi] + aux[AUX_OFFSET])
-                    H[0, :] = 0.0
-                    H[0, R + 2] = -1.0
-                    H[0, n_imu] = 1.0
+                    baro_innovation(s, aux, baro_z[bi], baro_tau[bi], n_imu, H, z)
                     Rm = R_baro
                     mask = vertical
                     gate = np.inf
