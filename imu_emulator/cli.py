@@ -98,8 +98,8 @@ def _add_spec(sub: argparse._SubParsersAction) -> None:
                         "Carlo (default: both)")
     p.add_argument("--directions", type=int, default=20000,
                    help="directions of the linear engine's sampler (20000)")
-    p.add_argument("--confirm-units", type=int, default=100,
-                   help="full-engine units of the confirmation (100)")
+    p.add_argument("--confirm-units", type=int, default=32,
+                   help="full-engine units of the confirmation (32)")
     p.set_defaults(func=_cmd_spec)
 
 

@@ -29,12 +29,12 @@ POPULATION = {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4},
               "accel": {"bias_ug": {"dist": "normal", "sigma": 200.0}}}
 
 
-def short_scenario(navigator: str, imu: dict, population: dict):
+def short_scenario(navigator: str, imu: dict, population: dict, nav: dict | None = None):
     return scenario_io.from_dict({
         "name": "short", "seed": 5, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
         "imu": {"preset": "perfect", "rate_hz": 5.0, **imu},
-        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}},
+        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}, **(nav or {})},
         "record": {"imu_ros_hz": 5.0},
         "montecarlo": {"navigator": navigator, "population": population}})
 
@@ -89,6 +89,23 @@ def test_map_of_the_engines_own_runs(case):
     result = monte_carlo(shared, population, 50)
     z = np.hstack([population.standard_draws(result.runs, t.term)[:, t.varying]
                    for t in population.terms])
+    linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
+    np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
+
+
+def test_map_follows_the_coast_start(flight):
+    """With ``nav.coast_start = "truth"`` (the default scenario's calibration) the map's
+    navigations reset at the outage start as the full engine's do: its max error at a Monte
+    Carlo's own draws is that Monte Carlo's."""
+    s = short_scenario("filter", {}, {"gyro": {"misalignment": POPULATION["gyro"][
+        "misalignment"]}}, {"coast_start": "truth"})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    assert shared.coast[0] >= 0
+    lmap = linear_map(shared, population)
+    result = monte_carlo(shared, population, 20)
+    z = population.standard_draws(result.runs, "gyro.misalignment")[:, population.terms[
+        0].varying]
     linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
     np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
 

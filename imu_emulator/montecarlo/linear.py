@@ -133,7 +133,7 @@ def outage_errors(shared: Shared, values: dict[str, np.ndarray], count: int,
         models = run_models(s.scenario.imu, chunk, len(runs[part]))
         imu = batch_imu(s, runs[part], models)
         navs = navigate_batch(imu, [s.gnss], [s.baro], [s.init], s.scenario.nav, s.sigmas,
-                              use_filter=s.use_filter)
+                              use_filter=s.use_filter, coast=s.coast)
         out.append(np.stack(outage_north_east(s, navs), axis=2))
     return np.concatenate(out)
 

@@ -14,7 +14,11 @@ is one smooth, increasing function of sigma from one set of directions (common r
 and the answer is its root P(sigma*) = risk (Brent's method on log sigma); the 95% interval of
 sigma* is where the interval of P(sigma) crosses the risk. The full engine then navigates
 units drawn around the failure region at sigma* with importance weights
-(:func:`.risk.full_importance`) and its P(sigma*) must cover the risk.
+(:func:`.risk.full_importance`) and its P(sigma*) must cover the risk. The map's own errors at
+the same units are the control variate (Glasserman 2004, sec. 4.1): P_full = P_map + E[w
+(1_full - 1_map)], the second term estimated from the units, nonzero only where the engines
+disagree, so :data:`CONFIRM_UNITS` units confirm to the curve's own precision; the plain
+importance estimate is printed beside it.
 
 Plain Monte Carlo of the full engine would need :func:`.spec.minimum_runs` runs (3.0e7 at
 1e-7 with 95% confidence, no exceedance) to bound the same risk; the result prints that cost at
@@ -46,7 +50,7 @@ from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng
 from imu_emulator.units import RAD_TO_ARCSEC, URAD_TO_RAD
 
-CONFIRM_UNITS = 100  # full-engine units of the confirmation (+-20% at 1e-7)
+CONFIRM_UNITS = 32  # full-engine units of the confirmation
 SIGMA_BRACKET = (1e-9, 1.0)  # rad of cross-axis coupling
 PLAIN_CONFIDENCE = 0.95
 
@@ -92,6 +96,9 @@ class LinearSpecResult:
     sigma_estimate : P(sigma) = risk on the map; sigma_interval its 95% interval.
     classes : (name, f, P on the map if 1-sigma = f) for the paper's classes.
     confirm : the full engine's importance-sampled P at sigma_estimate (None: not run).
+    controlled : (P, lower, upper) the full engine's P at sigma_estimate with the map as
+        control variate: P_map(sigma) + confirm.difference, 95% from the curve's and the
+        difference's standard errors (None: not confirmed).
     map_navigations : full-engine navigations the map took; directions : sampled.
     plain_runs : full-engine plain Monte Carlo runs to bound ``risk`` (no exceedance).
     linear_s, confirm_s : wall time of the map and root, of the confirmation (after the
@@ -104,6 +111,7 @@ class LinearSpecResult:
     sigma_interval: tuple[float, float]
     classes: tuple[tuple[str, float, float], ...]
     confirm: FullImportance | None
+    controlled: tuple[float, float, float] | None
     map_navigations: int
     directions: int
     plain_runs: int
@@ -146,14 +154,19 @@ def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk
     interval = (curve.root(risk, Z95), curve.root(risk, -Z95))
     classes = tuple((name, f, curve.probability(f)) for name, f in PAPER_CLASSES)
     t1 = time.perf_counter()
-    confirm = None
+    confirm, controlled = None, None
     if confirm_units:
         at = dataclasses.replace(lmap, J=lmap.J * (sigma / REFERENCE_SIGMA))
         confirm = full_importance(shared, misalignment_population(sigma, scenario.seed), at,
                                   hal_m, rng, confirm_units, dask=dask)
+        p_map = curve.probability(sigma)
+        se = math.hypot(curve.probability(sigma, 1.0) - p_map, confirm.difference_se)
+        p = p_map + confirm.difference
+        controlled = (p, max(p - Z95 * se, 0.0), p + Z95 * se + confirm.skipped_mass)
     return LinearSpecResult(
         hal_m=hal_m, risk=risk, sigma_estimate=sigma, sigma_interval=interval,
-        classes=classes, confirm=confirm, map_navigations=lmap.navigations,
+        classes=classes, confirm=confirm, controlled=controlled,
+        map_navigations=lmap.navigations,
         directions=directions, plain_runs=minimum_runs(risk, PLAIN_CONFIDENCE),
         use_filter=shared.use_filter, window_s=shared.window_s, linear_s=t1 - t0,
         confirm_s=time.perf_counter() - t1)
@@ -175,13 +188,16 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
     ]
     if r.confirm is not None:
         c = r.confirm
-        covered = c.estimate.lower <= r.risk <= c.estimate.upper
+        p, lo_c, hi_c = r.controlled
+        covered = lo_c <= r.risk <= hi_c
         lines.append(
-            f"  full engine    P at that sigma = {c.estimate.probability:.4g} "
-            f"[{c.estimate.lower:.4g}, {c.estimate.upper:.4g}] (importance sampling, 95%, "
-            f"{c.units} units drawn, {c.navigated} navigated, {c.exceeding} exceed, "
-            f"{r.confirm_s:.1f} s): "
+            f"  full engine    P at that sigma = {p:.4g} [{lo_c:.4g}, {hi_c:.4g}] (importance "
+            f"sampling, the map as control variate, 95%; {c.units} units drawn, "
+            f"{c.navigated} navigated, {c.exceeding} exceed, full minus map "
+            f"{c.difference:.3g}, {r.confirm_s:.1f} s): "
             f"{'covers' if covered else 'DOES NOT cover'} the risk {r.risk:g}")
+        lines.append(f"                 plain importance estimate {c.estimate.probability:.4g} "
+                     f"[{c.estimate.lower:.4g}, {c.estimate.upper:.4g}]")
         lines.append(f"                 largest full-vs-linear difference of a unit's max "
                      f"error {c.max_linearization:.2e} (support condition "
                      f"{'met' if c.support_ok else 'NOT met'})")

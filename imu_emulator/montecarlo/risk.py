@@ -147,6 +147,11 @@ class FullImportance:
         the largest (the others count as not exceeding: at most their summed weight / units,
         added to the interval's upper end); exceeding : how many exceeded.
     linear_estimate : the same weighted estimator on the map's errors of the same units.
+    difference : mean(w (1[full exceeds] - 1[map exceeds])) over the units, the full engine's
+        P minus the map's (the map's errors as a control variate: P_full = P_map +
+        difference, whose variance is only that of the units where the engines disagree);
+        difference_se its standard error (the skipped units' weight bounds their part, as in
+        ``estimate``).
     max_linearization : largest |full - map| / map of the units' max error.
     support_ok : max_linearization < 1 - SUPPORT_FACTOR (the estimator's condition).
     """
@@ -156,6 +161,9 @@ class FullImportance:
     navigated: int
     exceeding: int
     linear_estimate: float
+    difference: float
+    difference_se: float
+    skipped_mass: float
     max_linearization: float
     support_ok: bool
 
@@ -213,10 +221,14 @@ def full_importance(shared: Shared, population: Population, lmap: LinearMap, hal
     estimate = _weighted(weight * over)
     skipped_mass = float(weight.sum() - weight[keep].sum()) / count
     estimate = dataclasses.replace(estimate, upper=estimate.upper + skipped_mass)
+    diff = weight * (over.astype(float) - linear_over)
     return FullImportance(estimate=estimate, units=count, navigated=int(keep.size),
                           exceeding=int(over.sum()),
                           linear_estimate=float(np.mean(weight * linear_over)),
-                          max_linearization=gap, support_ok=gap < 1.0 - SUPPORT_FACTOR)
+                          difference=float(diff.mean()),
+                          difference_se=float(diff.std(ddof=1) / math.sqrt(count)),
+                          skipped_mass=skipped_mass, max_linearization=gap,
+                          support_ok=gap < 1.0 - SUPPORT_FACTOR)
 
 
 def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float) -> dict:

@@ -193,9 +193,13 @@ def principal_axes(J: np.ndarray) -> tuple[np.ndarray, int]:
     singular value) and q, how many have a singular value above :data:`RANK_FRACTION` of the
     largest (at least 1)."""
     w, _, D = J.shape
-    _, s, Vt = np.linalg.svd(J.reshape(2 * w, D), full_matrices=True)
-    s = np.concatenate([s, np.zeros(D - s.size)])
-    return Vt.T, max(1, int(np.count_nonzero(s > RANK_FRACTION * s[0])))
+    # eigenvectors of the (D, D) Gram matrix J^T J: the right singular vectors without the
+    # (2w, 2w) left ones (24,000 rows over a 20-min outage at 10 Hz)
+    flat = J.reshape(2 * w, D)
+    lam, V = np.linalg.eigh(flat.T @ flat)
+    order = np.argsort(lam)[::-1]
+    s = np.sqrt(np.maximum(lam[order], 0.0))
+    return V[:, order], max(1, int(np.count_nonzero(s > RANK_FRACTION * s[0])))
 
 
 def directional_tail(m: np.ndarray, J: np.ndarray, r: float, rng: np.random.Generator,

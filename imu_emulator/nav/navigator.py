@@ -332,15 +332,21 @@ def batch_kernel_inputs(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroM
 
 def navigate_batch(imu: ImuSamples, gnss: list[GnssFixes], baro: list[BaroMeasurements],
                    init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
-                   use_filter: bool = True, truth: Truth | None = None) -> list[NavSolution]:
+                   use_filter: bool = True, truth: Truth | None = None,
+                   coast: tuple[int, np.ndarray] | None = None) -> list[NavSolution]:
     """Navigate a batch of realizations over one flight, in parallel (numba ``prange``).
 
     ``imu`` holds (runs, n, 3) increments; ``gnss``, ``baro`` and ``init`` one entry per run
     (a single entry is shared by every run). GPS and baro epochs must be the same in every
-    run (their values may differ). ``truth`` as :func:`navigate`. Returns one NavSolution per
+    run (their values may differ). ``truth`` as :func:`navigate`, or ``coast`` the coast
+    start's (sample, state) of :func:`coast_reset` given instead. Returns one NavSolution per
     run.
     """
+    if coast is not None:
+        config = dataclasses.replace(config, coast_start="filter")
     pk, gnss, args = _batch_inputs(imu, gnss, baro, init, config, sigmas, use_filter, truth)
+    if coast is not None:
+        args = (*args[:-2], *coast)
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile
