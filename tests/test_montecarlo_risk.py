@@ -15,10 +15,11 @@ from imu_emulator import scenario as scenario_io
 from imu_emulator.flight import fly
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.integrity import integrity_monte_carlo
 from imu_emulator.montecarlo.linear import linear_map, outage_errors, unit_values
 from imu_emulator.montecarlo.linear_spec import invert_spec_linear
 from imu_emulator.montecarlo.population import population_from_config
-from imu_emulator.montecarlo.risk import at_row, full_importance, linear_risk
+from imu_emulator.montecarlo.risk import at_row, full_importance, linear_integrity, linear_risk
 from imu_emulator.montecarlo.spec import invert_spec
 from imu_emulator.montecarlo.study import MAX, monte_carlo
 from imu_emulator.montecarlo.tail import Z95, directional_tail, gaussian_tail
@@ -110,6 +111,36 @@ def test_map_follows_the_coast_start(flight):
     np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
 
 
+HMI_HAL_M, HMI_INTEGRITY_RISK, HMI_UNITS = 26.5, 0.1, 3000
+
+
+@pytest.mark.slow
+def test_linear_p_hmi_against_the_full_engine(flight):
+    """P(HMI) on the map (HPE > HAL at the epochs whose HPL <= HAL, the HPL from the center
+    unit's filter covariance) against the full engine's integrity Monte Carlo (every unit
+    navigated with its own filter, HPL and HPE per epoch) at P ~ 1e-2: the unit-level
+    estimate's Clopper-Pearson interval holds the map's, about half the coast's epochs have
+    HPL <= HAL, and the HPL masking matters (P(max error > HAL) is many times larger)."""
+    s = short_scenario("filter", {}, {"gyro": {"misalignment": POPULATION["gyro"][
+        "misalignment"]}}, {"coast_start": "truth"})
+    s = dataclasses.replace(s, containment=dataclasses.replace(
+        s.containment, hal_m=HMI_HAL_M, integrity_risk=HMI_INTEGRITY_RISK))
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    lmap = linear_map(shared, population)
+    linear = linear_integrity(lmap, HMI_HAL_M, HMI_INTEGRITY_RISK, np.random.default_rng(8))
+    assert 0.3 < linear.available.mean() < 0.7
+    assert 3e-3 < linear.over_coast.probability < 3e-2
+    plain = linear_risk(lmap, HMI_HAL_M, np.random.default_rng(9)).max_in_outage
+    assert plain.probability > 10.0 * linear.over_coast.probability
+    assert linear.at_worst.probability <= linear.over_coast.upper
+    full = integrity_monte_carlo(shared, flight, population, HMI_UNITS, batch=64)
+    np.testing.assert_allclose(full.hpl_m[0], linear.hpl_m, rtol=1e-2)
+    p, lo, hi = full.p_hmi_unit()
+    assert full.hazardous.any(axis=1).sum() > 10
+    assert lo <= linear.over_coast.probability <= hi, (p, lo, hi, linear.over_coast)
+
+
 NOISE_PROCESSES = {"gyro": {"random_walk_deg_rh": [0.05] * 3, "bias_instability_deg_h": [0.5] * 3,
                             "bias_correlation_s": 60.0, "rate_random_walk_deg_h_rh": [2.0] * 3},
                    "accel": {"random_walk_mps_rh": [0.05] * 3, "bias_instability_ug": [300.0] * 3,
@@ -130,7 +161,8 @@ def test_noise_covariance_against_full_engine_ensemble(flight, navigator):
     population = population_from_config(s.montecarlo, s.seed)
     shared = prepare(s, flight, population)
     lmap = linear_map(shared, population)
-    assert lmap.navigations == 13
+    # 1 + 2 x 6, and the center for the filter covariance
+    assert lmap.navigations == (14 if navigator == "filter" else 13)
     centers = unit_values(population, np.zeros((ENSEMBLE, len(lmap.names))))
     fresh = outage_errors(shared, centers, ENSEMBLE, np.arange(ENSEMBLE)) - lmap.center
     lo, hi = stats.chi2.ppf([0.0005, 0.9995], ENSEMBLE) / ENSEMBLE

@@ -137,7 +137,7 @@ def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_
                         dv, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau,
                         baro_z, baro_r, cov_dt, out_idx, nis_gate, reset_idx, reset_state,
                         true_arw2, true_vrw2, gm_sigma, gm_tau, rrw, rows, grid, out_cov,
-                        out_cross, out_filter_cov):
+                        out_cross):
     """The navigator's loop (:func:`imu_emulator.nav._kernels.navigate_run`, same arguments
     s0 .. reset_state) over one noise-free record, with the true covariance (module
     docstring).
@@ -147,7 +147,7 @@ def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_
     rows (w,): output indices (into ``out_idx``) of the rows reported, increasing; grid (G,):
     indices into ``rows`` whose cross-covariances are carried.
     out_cov (w, 2, 2): true covariance of the north, east error at the rows; out_cross
-    (G, 2, G, 2): between the grid rows; out_filter_cov (w, 2, 2): the filter's own.
+    (G, 2, G, 2): between the grid rows.
     """
     n = P0.shape[0]
     na = n + TRUE_EXTRA
@@ -284,7 +284,6 @@ def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_
                 for a in range(2):
                     for b in range(2):
                         out_cov[ri, a, b] = Pt[R + a, R + b]
-                        out_filter_cov[ri, a, b] = P[R + a, R + b]
                 if gj < G and grid[gj] == ri:
                     for i in range(na):
                         X[i, 2 * gj] = Pt[i, R]

@@ -38,6 +38,8 @@ from imu_emulator.montecarlo.population import (
 )
 from imu_emulator.montecarlo.risk import (
     DIRECTIONS,
+    integrity_report,
+    linear_integrity,
     linear_report,
     linear_report_text,
     linear_risk,
@@ -92,8 +94,11 @@ def _write_json(path: Path, doc: dict) -> None:
 def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> dict:
     t = time.perf_counter()
     lmap = linear_map(shared, population)
-    answer = linear_risk(lmap, hal_m, stage_rng(s.seed, "risk"))
-    return linear_report(lmap, answer, time.perf_counter() - t)
+    rng = stage_rng(s.seed, "risk")
+    answer = linear_risk(lmap, hal_m, rng)
+    integrity = (linear_integrity(lmap, hal_m, s.containment.integrity_risk, rng)
+                 if lmap.filter_cov is not None else None)
+    return linear_report(lmap, answer, time.perf_counter() - t, integrity)
 
 
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
@@ -206,6 +211,7 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                    "exceeding": c.exceeding,
                    "max_linearization": c.max_linearization, "support_ok": c.support_ok,
                    "wall_s": r.confirm_s},
+               "p_hmi": None if r.integrity is None else integrity_report(r.integrity),
                "plain_monte_carlo_runs_to_bound_risk": r.plain_runs,
                "linear_wall_s": r.linear_s}
         summary = out / f"{s.name}.spec.json"

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imu_emulator.imu import ImuModel
+from imu_emulator.imu import ImuModel, ImuSamples
 from imu_emulator.montecarlo._covariance_kernels import true_covariance_run
 from imu_emulator.montecarlo.engine import Shared, batch_imu, outage_north_east
 from imu_emulator.montecarlo.population import Population, run_models
@@ -63,8 +63,8 @@ class LinearMap:
     noise : (w, 2, K) noise columns (K standard normal draws), m; K = 0 without random
         processes.
     noise_cov : (w, 2, 2) exact covariance of the noise-driven error at every row, m^2.
-    filter_cov : (w, 2, 2) the filter's own north-east position covariance at the rows, m^2
-        (None free-inertial).
+    filter_cov : (w, 3, 3) the filter's own NED position covariance at the rows, m^2 (None
+        free-inertial).
     curvature_m : (D,) largest |e(+1) + e(-1) - 2 m| / 2 over the rows, m.
     navigations : full-engine navigations it took.
     """
@@ -148,16 +148,31 @@ def _sensor_noise(model: ImuModel) -> tuple[np.ndarray, ...]:
             np.concatenate([g.rate_random_walk, a.rate_random_walk]))
 
 
-def noise_covariance(shared: Shared, population: Population
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(w, 2, 2) true covariance of the noise-driven north, east error at the outage rows,
-    (w, 2, K) its noise columns and (w, 2, 2) the filter's own position covariance, by one
-    covariance-analysis flight of the center unit (module docstring)."""
-    w = len(shared.rows)
+def _center_imu(shared: Shared, population: Population) -> ImuSamples:
+    """(1, n, 3) increments of the center unit without the random processes."""
     center = unit_values(population, np.zeros((1, len(_element_slots(population)))))
     quiet = dataclasses.replace(shared, noise_model=None)
-    imu = batch_imu(quiet, np.zeros(1, dtype=np.int64),
-                    run_models(shared.scenario.imu, center, 1))
+    return batch_imu(quiet, np.zeros(1, dtype=np.int64),
+                     run_models(shared.scenario.imu, center, 1))
+
+
+def filter_covariance(shared: Shared, population: Population) -> np.ndarray:
+    """(w, 3, 3) the filter's own NED position covariance at the outage rows, navigating the
+    center unit: the belief its protection levels come from (the same for every unit of the
+    population to first order, as the filter's gains are)."""
+    nav = navigate_batch(_center_imu(shared, population), [shared.gnss], [shared.baro],
+                         [shared.init], shared.scenario.nav, shared.sigmas, use_filter=True,
+                         coast=shared.coast)[0]
+    return nav.cov_r_n[shared.rows]
+
+
+def noise_covariance(shared: Shared, population: Population
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """(w, 2, 2) true covariance of the noise-driven north, east error at the outage rows and
+    (w, 2, K) its noise columns, by one covariance-analysis flight of the center unit (module
+    docstring)."""
+    w = len(shared.rows)
+    imu = _center_imu(shared, population)
     args = list(batch_kernel_inputs(imu, [shared.gnss], [shared.baro], [shared.init],
                                     shared.scenario.nav, shared.sigmas,
                                     use_filter=shared.use_filter, coast=shared.coast))
@@ -165,23 +180,23 @@ def noise_covariance(shared: Shared, population: Population
         args[i] = args[i][0]
     grid = np.unique(np.r_[np.linspace(0, w - 1, min(w, NOISE_GRID)).round(), shared.end_row]
                      ).astype(np.int64)
-    cov, filter_cov = np.zeros((w, 2, 2)), np.zeros((w, 2, 2))
+    cov = np.zeros((w, 2, 2))
     cross = np.zeros((grid.size, 2, grid.size, 2))
     true_covariance_run(*args, *_sensor_noise(shared.noise_model),
-                        np.ascontiguousarray(shared.rows, dtype=np.int64), grid, cov, cross,
-                        filter_cov)
+                        np.ascontiguousarray(shared.rows, dtype=np.int64), grid, cov, cross)
     lam, vec = np.linalg.eigh(cross.reshape(2 * grid.size, 2 * grid.size))
     keep = np.cumsum(lam) > NOISE_TRUNCATION * lam.sum()  # ascending: drop the smallest
     cols = (vec[:, keep] * np.sqrt(lam[keep])).reshape(grid.size, 2, -1)
     t, tg = shared.out_time_s[shared.rows], shared.out_time_s[shared.rows][grid]
     noise = np.stack([[np.interp(t, tg, cols[:, c, j]) for j in range(cols.shape[2])]
                       for c in range(2)], axis=0).transpose(2, 0, 1)
-    return cov, noise, filter_cov
+    return cov, noise
 
 
 def linear_map(shared: Shared, population: Population) -> LinearMap:
     """The map of ``population`` over the prepared flight (module docstring): 1 + 2 D
-    navigations, plus one covariance-analysis flight if the IMU has random processes."""
+    navigations (and one of the center unit for the filter's covariance), plus one
+    covariance-analysis flight if the IMU has random processes."""
     slots = _element_slots(population)
     D = len(slots)
     z = np.zeros((1 + 2 * D, D))
@@ -193,14 +208,16 @@ def linear_map(shared: Shared, population: Population) -> LinearMap:
     curvature = (np.abs(0.5 * (plus + minus) - center).max(axis=(1, 2)) if D
                  else np.zeros(0))
     if shared.noise_model is not None:
-        noise_cov, noise, filter_cov = noise_covariance(shared, population)
+        noise_cov, noise = noise_covariance(shared, population)
     else:
         noise_cov, noise = np.zeros((*center.shape, 2)), np.zeros((*center.shape, 0))
-        filter_cov = None
+    filter_cov = filter_covariance(shared, population) if shared.use_filter else None
     return LinearMap(time_s=shared.out_time_s[shared.rows], end_row=shared.end_row,
                      center=center, J=J, names=tuple(s[2] for s in slots),
                      dists=tuple(s[3] for s in slots), noise=noise, noise_cov=noise_cov,
-                     filter_cov=filter_cov, curvature_m=curvature, navigations=len(z))
+                     filter_cov=filter_cov, curvature_m=curvature,
+                     navigations=len(z) + int(filter_cov is not None))
 
 
-__all__ = ["LinearMap", "linear_map", "noise_covariance", "outage_errors", "unit_values"]
+__all__ = ["LinearMap", "filter_covariance", "linear_map", "noise_covariance", "outage_errors",
+           "unit_values"]

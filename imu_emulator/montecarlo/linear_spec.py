@@ -37,7 +37,14 @@ from imu_emulator.errors import ImuEmulatorError
 from imu_emulator.flight import Flight
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.linear import LinearMap, linear_map
-from imu_emulator.montecarlo.risk import DIRECTIONS, FullImportance, full_importance
+from imu_emulator.montecarlo.risk import (
+    DIRECTIONS,
+    FullImportance,
+    LinearIntegrity,
+    full_importance,
+    linear_integrity,
+    protection_levels,
+)
 from imu_emulator.montecarlo.spec import (
     PAPER_CLASSES,
     REFERENCE_SIGMA,
@@ -45,7 +52,7 @@ from imu_emulator.montecarlo.spec import (
     misalignment_population,
     spec_heading,
 )
-from imu_emulator.montecarlo.tail import Z95, critical_radii, unit_directions
+from imu_emulator.montecarlo.tail import Z95, TailProbability, critical_radii, unit_directions
 from imu_emulator.scenario import Scenario
 from imu_emulator.seeds import stage_rng
 from imu_emulator.units import RAD_TO_ARCSEC, URAD_TO_RAD
@@ -99,6 +106,9 @@ class LinearSpecResult:
     controlled : (P, lower, upper) the full engine's P at sigma_estimate with the map as
         control variate: P_map(sigma) + confirm.difference, 95% from the curve's and the
         difference's standard errors (None: not confirmed).
+    integrity : P(HMI) on the map at sigma_estimate (:func:`.risk.linear_integrity`, the HPL
+        from the filter's covariance over the reference population's flight; None
+        free-inertial).
     map_navigations : full-engine navigations the map took; directions : sampled.
     plain_runs : full-engine plain Monte Carlo runs to bound ``risk`` (no exceedance).
     linear_s, confirm_s : wall time of the map and root, of the confirmation (after the
@@ -112,6 +122,7 @@ class LinearSpecResult:
     classes: tuple[tuple[str, float, float], ...]
     confirm: FullImportance | None
     controlled: tuple[float, float, float] | None
+    integrity: LinearIntegrity | None
     map_navigations: int
     directions: int
     plain_runs: int
@@ -134,6 +145,21 @@ def risk_curve(lmap: LinearMap, hal_m: float, rng: np.random.Generator, count: i
     return RiskCurve(critical_radii(lmap.center, lmap.J, u, hal_m, lmap.noise, x), dims)
 
 
+def _integrity(at: LinearMap, curve: RiskCurve, sigma: float, hal_m: float,
+               integrity_risk: float, rng: np.random.Generator, count: int
+               ) -> LinearIntegrity:
+    """P(HMI) over the coast at sigma: the curve's P(sigma) itself when HPL <= HAL over the
+    whole outage (then HMI is exceedance), else sampled over the epochs with HPL <= HAL."""
+    hpl = protection_levels(at, integrity_risk)
+    if not np.all(hpl <= hal_m):
+        return linear_integrity(at, hal_m, integrity_risk, rng, count, worst=False)
+    p = curve.probability(sigma)
+    half = curve.probability(sigma, Z95) - p
+    return LinearIntegrity(hal_m, integrity_risk, hpl, hpl <= hal_m, at.end_row, None,
+                           math.nan, TailProbability(p, max(p - half, 0.0), p + half,
+                                                     "directional", curve.t.size))
+
+
 def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk: float,
                        directions: int = DIRECTIONS, confirm_units: int = CONFIRM_UNITS,
                        use_filter: bool | None = None, dask=None) -> LinearSpecResult:
@@ -153,10 +179,12 @@ def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk
     sigma = curve.root(risk)
     interval = (curve.root(risk, Z95), curve.root(risk, -Z95))
     classes = tuple((name, f, curve.probability(f)) for name, f in PAPER_CLASSES)
+    at = dataclasses.replace(lmap, J=lmap.J * (sigma / REFERENCE_SIGMA))
+    integrity = (_integrity(at, curve, sigma, hal_m, scenario.containment.integrity_risk, rng,
+                            directions) if at.filter_cov is not None else None)
     t1 = time.perf_counter()
     confirm, controlled = None, None
     if confirm_units:
-        at = dataclasses.replace(lmap, J=lmap.J * (sigma / REFERENCE_SIGMA))
         confirm = full_importance(shared, misalignment_population(sigma, scenario.seed), at,
                                   hal_m, rng, confirm_units, dask=dask)
         p_map = curve.probability(sigma)
@@ -165,7 +193,7 @@ def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk
         controlled = (p, max(p - Z95 * se, 0.0), p + Z95 * se + confirm.skipped_mass)
     return LinearSpecResult(
         hal_m=hal_m, risk=risk, sigma_estimate=sigma, sigma_interval=interval,
-        classes=classes, confirm=confirm, controlled=controlled,
+        classes=classes, confirm=confirm, controlled=controlled, integrity=integrity,
         map_navigations=lmap.navigations,
         directions=directions, plain_runs=minimum_runs(risk, PLAIN_CONFIDENCE),
         use_filter=shared.use_filter, window_s=shared.window_s, linear_s=t1 - t0,
@@ -205,6 +233,11 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
         lines.append(f"  plain Monte Carlo of the full engine to bound {r.risk:g} (95%, no "
                      f"exceedance): {r.plain_runs:.3g} runs, {hours:.3g} h at the measured "
                      f"{r.full_units_per_s:.3g} units/s")
+    if r.integrity is not None:
+        i = r.integrity
+        lines.append(f"  P(HMI) at that sigma (error > HAL while HPL <= HAL, integrity risk "
+                     f"{i.integrity_risk:g}; HPL <= HAL at {int(i.available.sum())} of "
+                     f"{i.available.size} epochs): over the coast {i.over_coast.text()}")
     lines.append(f"{'paper class (Farrell 1999)':<28}{'f':>8}{'urad':>9}   P(exceed) on the "
                  "linear engine if 1-sigma = f")
     for name, f, p in r.classes:

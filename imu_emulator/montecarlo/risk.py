@@ -54,6 +54,7 @@ from imu_emulator.montecarlo.tail import (
     principal_axes,
     unit_directions,
 )
+from imu_emulator.nav.integrity import k_horizontal, major_axis_sigma
 
 DIRECTIONS = 20000  # directional samples of a sampled probability
 WORST_GRID = 400
@@ -111,18 +112,21 @@ def at_row(lmap: LinearMap, row: int, hal_m: float, rng: np.random.Generator,
     return _sampled(lmap, slice(row, row + 1), hal_m, rng, count)
 
 
-def worst_row(lmap: LinearMap, hal_m: float) -> int:
-    """The row of the largest P(|e| > HAL) (module docstring)."""
-    w = len(lmap.time_s)
-    step = max(1, math.ceil(w / WORST_GRID))
-    grid = np.arange(0, w, step)
+def worst_row(lmap: LinearMap, hal_m: float, rows: np.ndarray | None = None) -> int:
+    """The row of the largest P(|e| > HAL) among ``rows`` (indices, increasing; None: every
+    row) (module docstring)."""
+    rows = np.arange(len(lmap.time_s)) if rows is None else rows
+    step = max(1, math.ceil(rows.size / WORST_GRID))
+    grid = np.arange(0, rows.size, step)
 
-    def best(rows: np.ndarray) -> int:
-        p = [_gaussian_at(lmap, int(k), hal_m).probability for k in rows]
-        return int(rows[int(np.argmax(p))])
+    def best(at: np.ndarray) -> int:
+        p = [_gaussian_at(lmap, int(rows[i]), hal_m).probability for i in at]
+        return int(at[int(np.argmax(p))])
 
-    k = best(grid)
-    return best(np.arange(max(0, k - step + 1), min(w, k + step))) if step > 1 else k
+    i = best(grid)
+    if step > 1:
+        i = best(np.arange(max(0, i - step + 1), min(rows.size, i + step)))
+    return int(rows[i])
 
 
 def linear_risk(lmap: LinearMap, hal_m: float, rng: np.random.Generator,
@@ -133,6 +137,72 @@ def linear_risk(lmap: LinearMap, hal_m: float, rng: np.random.Generator,
                       at_worst=at_row(lmap, worst, hal_m, rng, count),
                       worst_time_s=float(lmap.time_s[worst]),
                       max_in_outage=_sampled(lmap, slice(None), hal_m, rng, count))
+
+
+@dataclass(frozen=True)
+class LinearIntegrity:
+    """P(HMI) on the linear map: HMI at an epoch is HPE > HAL while HPL <= HAL, and HPL =
+    K_H d_major (:mod:`imu_emulator.nav.integrity`) comes from the filter's own covariance,
+    the same for every unit on the trajectory (its gains are: :func:`.linear.
+    filter_covariance`), so at the epochs with HPL <= HAL P(HMI) = P(HPE > HAL) and elsewhere
+    0.
+
+    Attributes
+    ----------
+    hpl_m : (w,) HPL at the outage rows; available : (w,) HPL <= HAL; end_row : the row of
+        the outage end.
+    at_worst : P(HMI) at the worst epoch (``worst_time_s``; None if no epoch is available or
+        it was not searched).
+    over_coast : P(at least one HMI epoch in the outage), the full engine's per-unit P(HMI).
+    """
+
+    hal_m: float
+    integrity_risk: float
+    hpl_m: np.ndarray
+    available: np.ndarray
+    end_row: int
+    at_worst: TailProbability | None
+    worst_time_s: float
+    over_coast: TailProbability
+
+
+def protection_levels(lmap: LinearMap, integrity_risk: float) -> np.ndarray:
+    """(w,) HPL = K_H d_major at the outage rows from the filter's covariance, m."""
+    if lmap.filter_cov is None:
+        raise ValueError("linear_integrity: the map has no filter covariance (free-inertial)")
+    return k_horizontal(integrity_risk) * major_axis_sigma(lmap.filter_cov)
+
+
+def linear_integrity(lmap: LinearMap, hal_m: float, integrity_risk: float,
+                     rng: np.random.Generator, count: int = DIRECTIONS, *,
+                     worst: bool = True) -> LinearIntegrity:
+    """P(HMI) per epoch (worst; ``worst`` False: not searched) and over the coast on the map
+    (:class:`LinearIntegrity`)."""
+    hpl = protection_levels(lmap, integrity_risk)
+    available = hpl <= hal_m
+    rows = np.flatnonzero(available)
+    if rows.size == 0:
+        none = TailProbability(0.0, 0.0, 0.0, "exact", 0)
+        return LinearIntegrity(hal_m, integrity_risk, hpl, available, lmap.end_row, None,
+                               math.nan, none)
+    over = _sampled(lmap, rows, hal_m, rng, count)
+    if not worst:
+        return LinearIntegrity(hal_m, integrity_risk, hpl, available, lmap.end_row, None,
+                               math.nan, over)
+    k = worst_row(lmap, hal_m, rows)
+    return LinearIntegrity(hal_m, integrity_risk, hpl, available, lmap.end_row,
+                           at_row(lmap, k, hal_m, rng, count), float(lmap.time_s[k]), over)
+
+
+def integrity_report(integrity: LinearIntegrity) -> dict:
+    """The linear P(HMI) as a JSON-ready dict."""
+    i = integrity
+    return {"integrity_risk": i.integrity_risk, "hal_m": i.hal_m,
+            "available_epochs": int(i.available.sum()), "epochs": int(i.available.size),
+            "hpl_m_at_outage_end": float(i.hpl_m[i.end_row]),
+            "p_hmi_at_worst_epoch": None if i.at_worst is None else vars(i.at_worst),
+            "worst_hmi_epoch_time_s": None if i.at_worst is None else i.worst_time_s,
+            "p_hmi_over_coast": vars(i.over_coast)}
 
 
 @dataclass(frozen=True)
@@ -231,10 +301,12 @@ def full_importance(shared: Shared, population: Population, lmap: LinearMap, hal
                           support_ok=gap < 1.0 - SUPPORT_FACTOR)
 
 
-def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float) -> dict:
-    """The linear engine's answer as a JSON-ready dict."""
+def linear_report(lmap: LinearMap, risk: LinearRisk, wall_s: float,
+                  integrity: LinearIntegrity | None = None) -> dict:
+    """The linear engine's answer as a JSON-ready dict (``integrity``: with its P(HMI))."""
     end = lmap.J[lmap.end_row]  # (2, D) m per standard draw at the outage end
     return {"engine": "linear", "hal_m": risk.hal_m, "navigations": lmap.navigations,
+            "p_hmi": None if integrity is None else integrity_report(integrity),
             "noise_components": int(lmap.noise.shape[2]),
             "p_exceed_at_outage_end": vars(risk.at_end),
             "p_exceed_at_worst_epoch": vars(risk.at_worst),
@@ -259,6 +331,17 @@ def linear_report_text(doc: dict) -> str:
                        ("max in outage", "p_exceed_max_in_outage")):
         lines.append(f"  P({label} > HAL {doc['hal_m']:.1f} m) = "
                      f"{TailProbability(**doc[key]).text()}")
+    if doc.get("p_hmi"):
+        h = doc["p_hmi"]
+        lines.append(f"  P(HMI: error > HAL while HPL <= HAL, integrity risk "
+                     f"{h['integrity_risk']:g}): HPL <= HAL at {h['available_epochs']} of "
+                     f"{h['epochs']} outage epochs (HPL {h['hpl_m_at_outage_end']:.1f} m at "
+                     "the end)")
+        if h["p_hmi_at_worst_epoch"] is not None:
+            lines.append(f"    at worst epoch {h['worst_hmi_epoch_time_s']:.0f} s = "
+                         f"{TailProbability(**h['p_hmi_at_worst_epoch']).text()}")
+        lines.append(f"    over the coast (a unit with an HMI epoch) = "
+                     f"{TailProbability(**h['p_hmi_over_coast']).text()}")
     if doc["sensitivity"]:
         lines.append(f"  {'element':<32}{'dN':>10}{'dE':>10}{'2nd order':>11}   (m per 1-sigma "
                      "or half-width draw, at the outage end; 2nd order: the largest over "
@@ -269,5 +352,6 @@ def linear_report_text(doc: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DIRECTIONS", "FullImportance", "LinearRisk", "at_row", "full_importance",
-           "linear_report", "linear_report_text", "linear_risk", "proposal", "worst_row"]
+__all__ = ["DIRECTIONS", "FullImportance", "LinearIntegrity", "LinearRisk", "at_row",
+           "full_importance", "integrity_report", "linear_integrity", "linear_report",
+           "linear_report_text", "linear_risk", "proposal", "protection_levels", "worst_row"]
