@@ -128,14 +128,11 @@ def _transpose_step(P, X, T):
 
 
 @njit(cache=True)
-def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dtheta,
-                        dv, gps_idx, gps_tau, gps_z, gps_r, lever_b, baro_idx, baro_tau,
-                        baro_z, baro_r, cov_dt, out_idx, nis_gate, reset_idx, reset_state,
-                        true_arw2, true_vrw2, gm_sigma, gm_tau, rrw, rows, grid, out_cov,
-                        out_cross):
-    """The navigator's loop (:func:`imu_emulator.nav._kernels.navigate_run`, same arguments
-    s0 .. reset_state) over one noise-free record, with the true covariance (module
-    docstring).
+def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, true_vrw2,
+                        gm_sigma, gm_tau, rrw, rows, grid, out_cov, out_cross):
+    """The navigator's loop (:func:`imu_emulator.nav._kernels.navigate_run`, the same records
+    s0 .. schedule of :mod:`imu_emulator.nav.kernel_io`) over one noise-free record, with the
+    true covariance (module docstring).
 
     true_arw2, true_vrw2 (3,): the IMU's white-noise PSDs; gm_sigma, gm_tau, rrw (6,): its
     Gauss-Markov 1-sigma and correlation time and rate random walk, gyro then accel axes.
@@ -144,6 +141,13 @@ def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_
     out_cov (w, 2, 2): true covariance of the north, east error at the rows; out_cross
     (G, 2, G, 2): between the grid rows.
     """
+    P0 = model.P0
+    n_imu, use_filter, cov_dt, nis_gate = model.n_imu, model.use_filter, model.cov_dt, \
+        model.nis_gate
+    dt_imu, dtheta, dv = imu.dt, imu.dtheta, imu.dv
+    gps_idx, gps_tau, gps_z, gps_r, lever_b = gps.idx, gps.tau, gps.z, gps.r, gps.lever_b
+    baro_idx, baro_tau, baro_z, baro_r = baro.idx, baro.tau, baro.z, baro.r
+    out_idx, reset_idx, reset_state = schedule.out_idx, schedule.reset_idx, schedule.reset_state
     n = P0.shape[0]
     na = n + TRUE_EXTRA
     s = s0.copy()
@@ -226,8 +230,7 @@ def true_covariance_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_
             _nav_transition(X[:, :2 * gj], Phit, tmpX)
             _bias_transition(X[:, :2 * gj], n, a_gm)
             if use_filter:
-                _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, n_imu, q_diag, arw2,
-                       vrw2, A, Phi, T, W)
+                _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, model, A, Phi, T, W)
             else:
                 elapsed[0] = 0.0
                 sums_C[:, :, :] = 0.0

@@ -42,7 +42,7 @@ from imu_emulator.montecarlo._covariance_kernels import true_covariance_run
 from imu_emulator.montecarlo.engine import Shared, batch_imu, outage_north_east
 from imu_emulator.montecarlo.population import Population, run_models
 from imu_emulator.nav import navigate_batch
-from imu_emulator.nav.navigator import RUN_AXIS_ARGS, batch_kernel_inputs
+from imu_emulator.nav.navigator import batch_kernel_inputs
 
 NOISE_GRID = 400  # outage rows of the joint noise covariance
 NOISE_TRUNCATION = 1e-9  # share of its trace the dropped eigencomponents may hold
@@ -173,11 +173,9 @@ def noise_covariance(shared: Shared, population: Population
     docstring)."""
     w = len(shared.rows)
     imu = _center_imu(shared, population)
-    args = list(batch_kernel_inputs(imu, [shared.gps], [shared.baro], [shared.init],
-                                    shared.scenario.nav, shared.sigmas,
-                                    use_filter=shared.use_filter, coast=shared.coast))
-    for i in RUN_AXIS_ARGS:
-        args[i] = args[i][0]
+    args = batch_kernel_inputs(imu, [shared.gps], [shared.baro], [shared.init],
+                               shared.scenario.nav, shared.sigmas, use_filter=shared.use_filter,
+                               coast=shared.coast).run(0)
     grid = np.unique(np.r_[np.linspace(0, w - 1, min(w, NOISE_GRID)).round(), shared.end_row]
                      ).astype(np.int64)
     cov = np.zeros((w, 2, 2))
