@@ -14,7 +14,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from imu_emulator.nav.integrity import IntegrityEpochs, availability_s
+from imu_emulator.nav.integrity import IntegrityEpochs, availability_s, region_counts
 from imu_emulator.record import IntegrityTrack
 
 STANFORD_NAME, SERIES_NAME = "stanford.png", "integrity.png"
@@ -26,13 +26,15 @@ def _coast(track: IntegrityTrack, window_s: tuple[float, float]) -> np.ndarray:
     return (track.time_s >= window_s[0]) & (track.time_s <= window_s[1])
 
 
-def draw_stanford(track: IntegrityTrack, out_png: Path, *, title: str) -> Figure:
-    """2-D histogram of (HPL, HPE) over every epoch, log axes, HAL lines, regions labelled."""
-    hal = float(track.hal_m[0])
-    top = max(float(np.max(track.hpl_m)), float(np.max(track.hpe_m)), hal) * 3.0
+def draw_stanford(hpl_m: np.ndarray, hpe_m: np.ndarray, hal_m: float, out_png: Path, *,
+                  title: str) -> Figure:
+    """2-D histogram of (HPL, HPE) epochs (one run's, or every unit's of a Monte Carlo), log
+    axes, HAL lines, each region labelled with its epoch count (:func:`region_counts`)."""
+    hpl_m, hpe_m = np.ravel(hpl_m), np.ravel(hpe_m)
+    top = max(float(np.max(hpl_m)), float(np.max(hpe_m)), hal_m) * 3.0
     edges = np.geomspace(FLOOR_M, top, BINS + 1)
-    counts, _, _ = np.histogram2d(np.maximum(track.hpl_m, FLOOR_M),
-                                  np.maximum(track.hpe_m, FLOOR_M), bins=(edges, edges))
+    counts, _, _ = np.histogram2d(np.maximum(hpl_m, FLOOR_M), np.maximum(hpe_m, FLOOR_M),
+                                  bins=(edges, edges))
     fig = Figure(figsize=(7.0, 6.0))
     FigureCanvasAgg(fig)
     ax = fig.subplots()
@@ -40,21 +42,17 @@ def draw_stanford(track: IntegrityTrack, out_png: Path, *, title: str) -> Figure
                          cmap="viridis")
     fig.colorbar(mesh, ax=ax, label="epochs")
     ax.plot([FLOOR_M, top], [FLOOR_M, top], "-k", lw=0.8)
-    ax.axvline(hal, color="r", lw=1)
-    ax.axhline(hal, color="r", lw=1)
+    ax.axvline(hal_m, color="r", lw=1)
+    ax.axhline(hal_m, color="r", lw=1)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlim(FLOOR_M, top)
     ax.set_ylim(FLOOR_M, top)
-    n = len(track)
     low = 2.0 * FLOOR_M
-    labels = (("normal", hal / 100.0, low, (track.misleading == 0) & (track.unavailable == 0)),
-              ("MI", low, hal / 3.0, (track.misleading > 0) & (track.hazardous == 0)
-               & (track.unavailable == 0)),
-              ("HMI", low, 1.5 * hal, track.hazardous > 0),
-              ("unavailable", 1.2 * hal, low, track.unavailable > 0))
-    for name, x, y, mask in labels:  # in data coordinates, inside each region
-        ax.text(x, y, f"{name}:\n{int(np.sum(mask))} of {n}", fontsize=9, ha="left",
+    where = {"normal": (hal_m / 100.0, low), "MI": (low, hal_m / 3.0), "HMI": (low, 1.5 * hal_m),
+             "unavailable": (1.2 * hal_m, low)}  # data coordinates inside each region
+    for name, count in region_counts(hpe_m, hpl_m, hal_m).items():
+        ax.text(*where[name], f"{name}:\n{count} of {hpl_m.size}", fontsize=9, ha="left",
                 va="bottom", bbox={"facecolor": "white", "alpha": 0.7, "lw": 0})
     ax.set_xlabel("HPL - meters")
     ax.set_ylabel("HPE - meters")

@@ -236,7 +236,8 @@ def write_comparison(c: Comparison, out_dir: str | Path, *,
     figures = [fig2, fig3]
     if c.flog.integrity is not None:
         stanford, series = out / integrity.STANFORD_NAME, out / integrity.SERIES_NAME
-        integrity.draw_stanford(c.flog.integrity, stanford,
+        track = c.flog.integrity
+        integrity.draw_stanford(track.hpl_m, track.hpe_m, float(track.hal_m[0]), stanford,
                                 title=f"{c.flog.scenario.name}: Stanford diagram, every epoch")
         integrity.draw_series(c.flog.integrity, (c.legs.start_s, c.legs.end_s), series)
         figures += [stanford, series]

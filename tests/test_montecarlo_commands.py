@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from pytest import approx
+from scipy.stats import binom
 
 from imu_emulator.errors import ScenarioError
 from imu_emulator.flight import fly
@@ -182,3 +184,30 @@ def test_bad_grid_stops_before_flying(short_file, tmp_path, flights, grid, messa
     with pytest.raises(ScenarioError, match=message):
         sweep.run_sweep(path)
     assert flights == []
+
+
+def test_montecarlo_reports_integrity_from_the_command_line(short_file, tmp_path):
+    """A real ``imu-emulator montecarlo`` process with the 15-state filter over 6 units: the
+    report's integrity block (P(HMI) per unit and per epoch, their Clopper-Pearson intervals
+    checked against the binomial tails, Stanford region counts over every unit's epochs) and
+    the Stanford diagram beside the other outputs."""
+    done = subprocess.run(
+        [str(Path(sys.executable).with_name("imu-emulator")), "montecarlo", str(short_file),
+         "--runs", "6", "--out", str(tmp_path), "--quiet",
+         "--set", 'montecarlo.navigator="filter"', "--set", "containment.hal_m=60.0"],
+        capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    doc = json.loads((tmp_path / "short.montecarlo.json").read_text())["integrity"]
+    units, epochs = doc["units"], doc["epochs_per_unit"]
+    assert units == 6 and epochs > 100 and doc["hal_m"] == 60.0
+    assert sum(doc["regions"].values()) == units * epochs
+    for key, k, n in (("p_hmi_unit", doc["p_hmi_unit"]["units_with_hmi"], units),
+                      ("p_hmi_epoch", doc["p_hmi_epoch"]["hmi_epochs"], units * epochs)):
+        p = doc[key]
+        assert p["estimate"] == k / n and k <= doc["regions"]["HMI"]
+        # 95 % Clopper-Pearson: each bound puts 2.5 % of the binomial on the far side
+        assert p["lower"] == 0.0 if k == 0 else binom.sf(k - 1, n, p["lower"]) == approx(0.025)
+        assert binom.cdf(k, n, p["upper"]) == approx(0.025)
+    png = tmp_path / "short.stanford.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "P(HMI) per unit" in done.stdout and f"Stanford diagram: {png}" in done.stdout

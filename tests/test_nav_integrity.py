@@ -11,6 +11,8 @@ from imu_emulator.nav.integrity import (
     k_horizontal,
     k_vertical,
     major_axis_sigma,
+    region_counts,
+    region_masks,
 )
 
 DO229_K_H_NPA = 6.18  # RTCA DO-229 App. J, per independent sample at 1e-7/h over 20 a hour
@@ -70,3 +72,9 @@ def test_flags_and_availability_follow_the_stanford_regions():
     assert epochs.unavailable.tolist() == [False, False, False, True, True, True]
     assert availability_s(epochs, 1.0, 5.0) == 2.0  # HPL first over HAL at t = 3
     assert availability_s(epochs, 0.0, 2.0) == 2.0  # never over HAL inside: the whole window
+    # one region per epoch; an MI epoch over HAL (t = 3, 5) counts as unavailable
+    masks = region_masks(hpe, hpl, 10.0)
+    assert [next(k for k, m in masks.items() if m[i]) for i in range(6)] == [
+        "normal", "MI", "HMI", "unavailable", "unavailable", "unavailable"]
+    assert sum(m.astype(int) for m in masks.values()).tolist() == [1] * 6
+    assert region_counts(hpe, hpl, 10.0) == {"normal": 1, "MI": 1, "HMI": 1, "unavailable": 3}

@@ -5,7 +5,9 @@ bad input raises ScenarioError / ImuEmulatorError before anything flies.
 Files written to ``out_dir``:
 
 - ``montecarlo``: ``<name>.montecarlo.parquet`` (one row per run) and ``<name>.montecarlo.json``
-  (the report); with ``--engine linear|both`` also ``<name>.linear.json``;
+  (the report; with the filter navigator its ``integrity`` block, :mod:`.integrity`, and the
+  Stanford diagram over every unit's coast epochs, ``<name>.stanford.png``); with
+  ``--engine linear|both`` also ``<name>.linear.json``;
 - ``spec``: ``<name>.spec.json`` (the answer, the classes) and, with ``--engine full``,
   ``<name>.spec.parquet`` (each run's critical sigma);
 - ``sweep``: ``<grid>.sweep.parquet`` (one row per cell).
@@ -25,6 +27,8 @@ from imu_emulator.flight import Flight, fly
 from imu_emulator.imu import ImuModel
 from imu_emulator.montecarlo import study, sweep
 from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.integrity import integrity_monte_carlo
+from imu_emulator.montecarlo.integrity import report_text as integrity_report_text
 from imu_emulator.montecarlo.linear import linear_map
 from imu_emulator.montecarlo.linear_spec import (
     CONFIRM_UNITS,
@@ -96,6 +100,26 @@ def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> 
     return linear_report(lmap, answer, time.perf_counter() - t)
 
 
+def _integrity_study(s: Scenario, shared, flight: Flight, population: Population, runs: int,
+                     doc: dict, out: Path) -> Path | None:
+    """The filter's integrity over the same units (navigated again, in-process, keeping every
+    coast epoch's covariance): ``doc["integrity"]`` and the Stanford diagram over every unit's
+    epochs; None without the filter (free-inertial has no protection level)."""
+    if not shared.use_filter:
+        doc["integrity"] = None
+        return None
+    from analysis.integrity import draw_stanford
+
+    result = integrity_monte_carlo(shared, flight, population, runs)
+    hal = s.containment.hal_m
+    doc["integrity"] = result.report(hal)
+    png = out / f"{s.name}.stanford.png"
+    png.parent.mkdir(parents=True, exist_ok=True)
+    draw_stanford(result.hpl_m, result.hpe_m, hal, png,
+                  title=f"{s.name}: Stanford diagram, {result.units} units' coast epochs")
+    return png
+
+
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
                        overrides: Sequence[str] = (), out_dir: str = "runs",
                        navigator: str | None = None, engine: str = "full",
@@ -133,11 +157,16 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
             result = study.monte_carlo(shared, population, runs or s.montecarlo.runs,
                                        dask=dask, on_batch=bar)
         doc = study.report(result, hal)
+        stanford = _integrity_study(s, shared, flight, population, result.runs.size, doc, out)
         table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
         _write_json(summary, doc)
         result.write_parquet(table)
         print(study.report_text(doc))
+        if stanford is not None:
+            print(integrity_report_text(doc["integrity"]))
         print(f"runs: {table}\nreport: {summary}")
+        if stanford is not None:
+            print(f"Stanford diagram: {stanford}")
     if engine in ("linear", "both"):
         lin = _linear_study(s, shared, population, hal)
         summary = out / f"{s.name}.linear.json"

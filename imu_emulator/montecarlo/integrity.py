@@ -7,7 +7,13 @@ for u units are chi2.ppf([0.025, 0.975], 2 u) / u (Bar-Shalom et al. 2001 sec. 5
 
 The belief is the engine's: the filter assumes the population's RMS terms
 (:func:`imu_emulator.montecarlo.engine.prepare`), so a consistent filter is one whose HPL
-bounds HPE at the integrity risk and whose average NEES stays inside its bounds.
+bounds HPE at the integrity risk and whose average NEES stays inside its bounds. Those bounds
+hold for independent units only, so each unit here also draws its own GPS noise, baro noise
+and initial errors (:func:`unit_aiding`), the other errors the filter's covariance describes;
+the error study of :mod:`.engine` shares the scenario's one draw of them between units (its
+population is the IMU's). Measured with shared draws: the average NEES 1.2-1.6 against the
+bounds [1.63, 2.41] of 100 units, since one draw of the GPS-aided error common to every unit
+dominates it at the coast start.
 """
 
 from dataclasses import dataclass
@@ -16,11 +22,14 @@ import numpy as np
 from scipy.stats import chi2
 
 from imu_emulator.flight import Flight
+from imu_emulator.gnss import GnssFixes, make_fixes
+from imu_emulator.imu import run_seed
 from imu_emulator.montecarlo.engine import Shared, batch_imu, outage_north_east
 from imu_emulator.montecarlo.population import Population, run_models
 from imu_emulator.montecarlo.statistics import clopper_pearson
-from imu_emulator.nav import navigate_batch
-from imu_emulator.nav.integrity import integrity_epochs
+from imu_emulator.nav import BaroMeasurements, NavState, initial_state, make_baro, navigate_batch
+from imu_emulator.nav.integrity import integrity_epochs, region_counts
+from imu_emulator.seeds import stage_seed
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,56 @@ class IntegrityMonteCarlo:
         lo, hi = chi2.ppf([0.025, 0.975], 2 * self.units) / self.units
         return float(lo), float(hi)
 
+    def report(self, hal_m: float) -> dict:
+        """JSON-ready: P(HMI) per unit and per epoch with their Clopper-Pearson intervals, the
+        Stanford regions' epoch counts over every unit, the NEES range against its bounds."""
+        (p, lo, hi), (pe, elo, ehi) = self.p_hmi_unit(), self.p_hmi_epoch()
+        nees_lo, nees_hi = self.nees_bounds()
+        return {"units": self.units, "epochs_per_unit": int(self.hpe_m.shape[1]), "hal_m": hal_m,
+                "p_hmi_unit": {"estimate": p, "lower": lo, "upper": hi,
+                               "units_with_hmi": int(self.hazardous.any(axis=1).sum())},
+                "p_hmi_epoch": {"estimate": pe, "lower": elo, "upper": ehi,
+                                "hmi_epochs": int(self.hazardous.sum())},
+                "regions": region_counts(self.hpe_m, self.hpl_m, hal_m),
+                "nees": {"min": float(self.nees.min()), "max": float(self.nees.max()),
+                         "bounds_95": [nees_lo, nees_hi],
+                         "epochs_outside": int(np.sum((self.nees < nees_lo)
+                                                      | (self.nees > nees_hi)))},
+                "max_hpe_m": float(self.hpe_m.max()), "max_hpl_m": float(self.hpl_m.max())}
+
+
+def report_text(doc: dict) -> str:
+    """The integrity lines of the Monte Carlo's printed report."""
+    u, e, r, n = doc["p_hmi_unit"], doc["p_hmi_epoch"], doc["regions"], doc["nees"]
+    return "\n".join([
+        f"integrity over {doc['units']} units x {doc['epochs_per_unit']} coast epochs "
+        f"(HAL {doc['hal_m']:.1f} m):",
+        f"  P(HMI) per unit  {u['estimate']:.3g} [{u['lower']:.3g}, {u['upper']:.3g}] "
+        f"({u['units_with_hmi']} units with an HMI epoch)",
+        f"  P(HMI) per epoch {e['estimate']:.3g} [{e['lower']:.3g}, {e['upper']:.3g}] "
+        f"(epochs of one unit are correlated: the interval is optimistic)",
+        "  Stanford regions: " + ", ".join(f"{k} {v}" for k, v in r.items()),
+        f"  horizontal NEES {n['min']:.2f}-{n['max']:.2f}, 95 % bounds "
+        f"[{n['bounds_95'][0]:.2f}, {n['bounds_95'][1]:.2f}], {n['epochs_outside']} epochs "
+        "outside",
+        f"  max HPE {doc['max_hpe_m']:.1f} m, max HPL {doc['max_hpl_m']:.1f} m"])
+
+
+def unit_aiding(shared: Shared, flight: Flight, run: int
+                ) -> tuple[GnssFixes, BaroMeasurements, NavState]:
+    """Unit ``run``'s own GPS fixes, baro readings and initial state: the scenario's draws
+    (:func:`imu_emulator.montecarlo.engine.prepare`) from its child seed ``run`` of each
+    stage."""
+    s, truth = shared.scenario, flight.truth
+
+    def rng(stage: str) -> np.random.Generator:
+        return np.random.default_rng(run_seed(stage_seed(s.seed, stage), run))
+
+    gnss = make_fixes(truth, flight.events, s.gps, rng("gnss"))
+    baro = make_baro(truth, s.baro, rng("baro"))
+    init = initial_state(truth, shared.ideal, baro, s.nav, shared.sigmas, rng("nav_init"))
+    return gnss, baro, init
+
 
 def integrity_monte_carlo(shared: Shared, flight: Flight, population: Population, runs: int,
                           batch: int = 8) -> IntegrityMonteCarlo:
@@ -64,8 +123,10 @@ def integrity_monte_carlo(shared: Shared, flight: Flight, population: Population
         ids = np.arange(start, min(start + batch, runs))
         values = population.draw(ids)
         imu = batch_imu(shared, ids, run_models(s.imu, values, len(ids)))
-        navs = navigate_batch(imu, [shared.gnss], [shared.baro], [shared.init], s.nav,
-                              shared.sigmas, use_filter=True, truth=flight.truth)
+        gnss, baro, init = zip(*(unit_aiding(shared, flight, int(r)) for r in ids),
+                               strict=True)
+        navs = navigate_batch(imu, list(gnss), list(baro), list(init), s.nav, shared.sigmas,
+                              use_filter=True, truth=flight.truth)
         north, east = outage_north_east(shared, navs)
         cov = np.stack([nav.cov_r_n[shared.rows] for nav in navs])  # (B, w, 3, 3)
         for b in range(len(ids)):

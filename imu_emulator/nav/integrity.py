@@ -83,3 +83,23 @@ def availability_s(epochs: IntegrityEpochs, start_s: float, end_s: float) -> flo
     inside = (epochs.time_s >= start_s) & (epochs.time_s <= end_s)
     over = np.flatnonzero(inside & epochs.unavailable)
     return float((epochs.time_s[over[0]] if over.size else end_s) - start_s)
+
+
+REGIONS = ("normal", "MI", "HMI", "unavailable")
+"""The Stanford diagram's regions, in :func:`region_counts`' order."""
+
+
+def region_masks(hpe_m: np.ndarray, hpl_m: np.ndarray, hal_m: float) -> dict[str, np.ndarray]:
+    """Each epoch in exactly one region: unavailable (HPL > HAL, whatever HPE), HMI (HPE > HAL
+    >= HPL), MI (HPE > HPL, both under HAL), normal (HPE <= HPL <= HAL)."""
+    unavailable = hpl_m > hal_m
+    hazardous = (hpe_m > hal_m) & ~unavailable
+    misleading = (hpe_m > hpl_m) & ~hazardous & ~unavailable
+    normal = ~(unavailable | hazardous | misleading)
+    return dict(zip(REGIONS, (normal, misleading, hazardous, unavailable), strict=True))
+
+
+def region_counts(hpe_m: np.ndarray, hpl_m: np.ndarray, hal_m: float) -> dict[str, int]:
+    """Epochs per region of :func:`region_masks`."""
+    return {k: int(np.sum(m)) for k, m in region_masks(np.asarray(hpe_m), np.asarray(hpl_m),
+                                                         hal_m).items()}
