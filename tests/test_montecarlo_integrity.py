@@ -1,11 +1,17 @@
-"""Integrity over a population (imu_emulator.montecarlo.integrity): the 27-state filter whose
-belief is the population's 1-sigma (every gyro cross-axis term N(0, (1e-4)^2)) over one
-racetrack cycle of the c172p with GPS withheld over the hold: no MI epoch, P(HMI) with its
-Clopper-Pearson interval, and the units' average horizontal NEES under its 95 % upper bound at
-every epoch (the filter is not overconfident). It is also under the lower bound (1.2-1.6
-against 2 expected over 100 units): the filter is pessimistic. The cause is not established
-(a navigation-grade unit carrying the floor's noise, initial errors drawn from P0, read 0.2-1.6
-too), so "NEES inside its bounds" is not shown."""
+"""Integrity over a population (imu_emulator.montecarlo.integrity): the 27-state filter over
+one racetrack cycle of the c172p with GPS withheld over the hold, whose belief is the
+population's: every gyro cross-axis term N(0, (1e-4)^2), the noise of the navigation-grade
+floor the filter assumes (HG9900 figures, imu_emulator.nav.imu_errors), initial errors drawn
+from the filter's P0 (nav.init = "drawn") and each unit's own GPS and baro noise. Then no MI
+epoch, P(HMI) with its Clopper-Pearson interval, and the units' average horizontal NEES inside
+its 95 % bounds chi2.ppf([0.025, 0.975], 2 u) / u at every epoch (Bar-Shalom et al. 2001
+sec. 5.4).
+
+Measured (seed 5): 300 units NEES 1.92-2.08 in [1.78, 2.23]; 100 units 2.02-2.48 against
+[1.63, 2.41], whose draws of the six cross-axis terms have a mean square 1.065 sigma^2 and whose
+NEES epochs, one smooth series through the coast, stand or fall together; 12 units 1.38-2.56
+in [1.03, 3.28]. Before the population matched the belief (truth units without noise, errors
+zero at the start, one GPS draw for every unit) the NEES read 1.16-1.60 against [1.63, 2.41]."""
 
 import numpy as np
 import pytest
@@ -16,31 +22,48 @@ from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.integrity import integrity_monte_carlo
 from imu_emulator.montecarlo.population import population_from_config
 from imu_emulator.montecarlo.statistics import clopper_pearson
+from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, NOISE_FIELDS
 
 SIGMA = 1e-4
-NEES_EPOCH_STEP = 100  # every 10 s of the 10 Hz output: the check is per epoch
 CROSS_AXIS = [[0.0, SIGMA, SIGMA], [SIGMA, 0.0, SIGMA], [SIGMA, SIGMA, 0.0]]
+G0 = 9.80665  # m/s^2 per g
+# the HG9900 figures of the floor in the scenario's units; VRW 20 ug/sqrt(Hz) in m/s/sqrt(h)
+FLOOR_IMU = {"gyro": {"random_walk_deg_rh": [0.002] * 3, "bias_instability_deg_h": [0.0035] * 3,
+                      "bias_correlation_s": 3600.0},
+             "accel": {"random_walk_mps_rh": [20e-6 * G0 * 60.0] * 3,
+                       "bias_instability_ug": [25.0] * 3, "bias_correlation_s": 3600.0}}
 
 
 @pytest.fixture(scope="module")
 def setup():
     s = scenario_io.from_dict({
         "name": "mc-integrity", "seed": 5, "hold": {"cycles": 1},
-        "approach": {"minutes_to_fix": 0.5},
+        "approach": {"minutes_to_fix": 0.5}, "imu": FLOOR_IMU,
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
-        "nav": {"filter": {"states": 27}},
+        "nav": {"init": "drawn", "filter": {"states": 27}},
         "montecarlo": {"population": {"gyro": {"misalignment": {
             "dist": "normal", "sigma": CROSS_AXIS}}}}})
     flight = fly(s)
     population = population_from_config(s.montecarlo, s.seed)
-    return prepare(s, flight, population), flight, population
+    shared = prepare(s, flight, population)
+    return shared, flight, population
+
+
+def test_the_belief_is_the_population(setup):
+    """The filter's sigmas are the truth units': the floor's noise exactly (the floor adds
+    nothing), the cross-axis terms at the population's sigma."""
+    sigmas = setup[0].sigmas
+    for name in NOISE_FIELDS:
+        np.testing.assert_allclose(getattr(sigmas, name), getattr(NAVIGATION_GRADE_FLOOR, name),
+                                   rtol=1e-12)
+    np.testing.assert_allclose(sigmas.gyro_misalignment, SIGMA, rtol=1e-12)
 
 
 def _check(result) -> None:
     p, lo, hi = result.p_hmi_unit()
     pe, elo, ehi = result.p_hmi_epoch()
-    nees = result.nees[::NEES_EPOCH_STEP]
     lo_nees, hi_nees = result.nees_bounds()
+    nees = result.nees
     print(f"{result.units} units: MI epochs {int(result.misleading.sum())}, P(HMI) per unit "
           f"{p:.3f} [{lo:.3f}, {hi:.3f}], per epoch {pe:.2e} [{elo:.2e}, {ehi:.2e}]; NEES "
           f"{nees.min():.2f}-{nees.max():.2f} in [{lo_nees:.2f}, {hi_nees:.2f}]; max HPE / "
@@ -49,6 +72,7 @@ def _check(result) -> None:
     assert (lo, hi) == clopper_pearson(int(result.hazardous.any(axis=1).sum()), result.units)
     assert lo <= p <= hi and elo <= pe <= ehi
     assert np.all(nees <= hi_nees), f"NEES up to {nees.max():.2f} over its bound {hi_nees:.2f}"
+    assert np.all(nees >= lo_nees), f"NEES down to {nees.min():.2f} under {lo_nees:.2f}"
 
 
 def test_twelve_units_bound_their_error(setup):
@@ -56,5 +80,5 @@ def test_twelve_units_bound_their_error(setup):
 
 
 @pytest.mark.slow
-def test_hundred_units_bound_their_error(setup):
-    _check(integrity_monte_carlo(*setup, runs=100))
+def test_three_hundred_units_are_consistent(setup):
+    _check(integrity_monte_carlo(*setup, runs=300))

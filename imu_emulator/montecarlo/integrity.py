@@ -11,9 +11,11 @@ bounds HPE at the integrity risk and whose average NEES stays inside its bounds.
 hold for independent units only, so each unit here also draws its own GPS noise, baro noise
 and initial errors (:func:`unit_aiding`), the other errors the filter's covariance describes;
 the error study of :mod:`.engine` shares the scenario's one draw of them between units (its
-population is the IMU's). Measured with shared draws: the average NEES 1.2-1.6 against the
-bounds [1.63, 2.41] of 100 units, since one draw of the GPS-aided error common to every unit
-dominates it at the coast start.
+population is the IMU's). A population matching the belief also carries the noise the filter
+assumes (the navigation-grade floor at least) and starts from errors drawn from its P0
+(``nav.init = "drawn"``): measured so, 300 units of the 27-state filter give an average NEES
+1.92-2.08 inside [1.78, 2.23]; truth units without noise, starting at zero error with one GPS
+draw for all, read 1.16-1.60 against the [1.63, 2.41] of 100 units (a pessimistic filter).
 """
 
 from dataclasses import dataclass
