@@ -222,18 +222,19 @@ def test_gps_fix_has_the_fixes_and_their_enu_covariance(stock):
 
 def test_nav_integrity_decodes_to_the_protection_levels_and_flags(stock):
     """HPL = K_H d_major with K_H = sqrt(-2 ln 1e-7) and d_major the larger of the synthetic
-    nav's north/east sigmas (its covariance is diagonal), HPE its horizontal error; the flags
-    as 0/1 doubles as the Stanford regions define them."""
+    nav's north/east sigmas (its covariance is diagonal), HPE its horizontal error, both
+    protobuf floats (the float64 values rounded to binary32); the flags bools, as the Stanford
+    regions define them on the float64 values; the alert limits doubles."""
     flight, _, arrays, _ = stock
     nav, hal = flight.nav, 555.6
     hpl = np.sqrt(-2.0 * np.log(1e-7)) * np.maximum(nav.sigma_r_n[:, 0], nav.sigma_r_n[:, 1])
-    np.testing.assert_allclose(arrays["/nav/integrity:hpl_m"], hpl, rtol=1e-12)
+    np.testing.assert_array_equal(arrays["/nav/integrity:hpl_m"], hpl.astype(np.float32))
     np.testing.assert_array_equal(arrays["/nav/integrity:time_s"], nav.time_s)
-    hpe = arrays["/nav/integrity:hpe_m"]
-    np.testing.assert_array_equal(hpe, arrays["/nav/error:horizontal_m"])
-    np.testing.assert_array_equal(arrays["/nav/integrity:misleading"], (hpe > hpl) * 1.0)
-    np.testing.assert_array_equal(arrays["/nav/integrity:hazardous"],
-                                  ((hpe > hal) & (hpl <= hal)) * 1.0)
+    hpe = arrays["/nav/error:horizontal_m"]
+    np.testing.assert_array_equal(arrays["/nav/integrity:hpe_m"], hpe.astype(np.float32))
+    assert arrays["/nav/integrity:misleading"].dtype == bool
+    np.testing.assert_array_equal(arrays["/nav/integrity:misleading"], hpe > hpl)
+    np.testing.assert_array_equal(arrays["/nav/integrity:hazardous"], (hpe > hal) & (hpl <= hal))
     assert (arrays["/nav/integrity:hal_m"] == hal).all()
 
 

@@ -21,7 +21,7 @@ from . import wire
 from .ros import CDR_LE_HEADER
 from .schemas import FILTER_FIELD_NUMBERS, TRACK_MESSAGES, message_class
 from .timebase import NS_PER_S
-from .tracks import FilterTrack, ImuTrack, double_fields
+from .tracks import FilterTrack, ImuTrack, double_fields, field_kind
 
 _LOCATION_FIX_COVARIANCE_DIAGONAL_KNOWN = 2
 LOCATION_FIX_TIMESTAMP_FIELD = 6  # foxglove.LocationFix.timestamp
@@ -31,14 +31,19 @@ _INT32_MAX = 2**31 - 1
 
 # ----------------------------------------------------------------------------- project messages
 
+_SCALAR_FIELDS = {"double": wire.double_field, "float": wire.float_field,
+                  "bool": wire.bool_field}
+
+
 @cache
 def track_layout(name: str, extra_names: tuple[str, ...] = ()) -> wire.FixedLayout:
-    """Payload layout of ``imu_emulator.<name>``: every double field, numbered from 1; for
-    NavFilter also gps_used and the ``len(extra_names)`` augmented states with their names."""
+    """Payload layout of ``imu_emulator.<name>``: every scalar field (double, float or bool,
+    :func:`~.tracks.field_kind`), numbered from 1; for NavFilter also gps_used and the
+    ``len(extra_names)`` augmented states with their names."""
     track_type = TRACK_MESSAGES[name]
     segments = []
     for k, field in enumerate(double_fields(track_type)):
-        segments += wire.double_field(k + 1, field)
+        segments += _SCALAR_FIELDS[field_kind(track_type, field)](k + 1, field)
     if track_type is FilterTrack:
         n, m = FILTER_FIELD_NUMBERS, len(extra_names)
         segments += wire.bool_field(n["gps_used"], "gps_used")
@@ -66,6 +71,10 @@ def decode_track(name: str, payloads: np.ndarray | Sequence[bytes]) -> dict[str,
 
 
 def _filter_columns(columns: dict, n: int, extra_names: tuple[str, ...], track_type: type) -> dict:
+    for f in double_fields(track_type):  # float fields widen exactly, bool bytes to bool
+        kind = field_kind(track_type, f)
+        if kind != "double":
+            columns[f] = columns[f].astype(bool if kind == "bool" else np.float64)
     if track_type is FilterTrack:
         m = len(extra_names)
         columns["gps_used"] = columns["gps_used"].astype(bool)
@@ -80,7 +89,8 @@ def _decode_messages(name: str, payloads: list[bytes], extra_names: tuple[str, .
     parse = message_class(name).FromString
     messages = [parse(p) for p in payloads]
     columns: dict[str, object] = {
-        f: np.array([getattr(msg, f) for msg in messages], np.float64)
+        f: np.array([getattr(msg, f) for msg in messages],
+                    bool if field_kind(track_type, f) == "bool" else np.float64)
         for f in double_fields(track_type)
     }
     if track_type is FilterTrack:

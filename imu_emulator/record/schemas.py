@@ -30,6 +30,7 @@ from .tracks import (
     IntegrityTrack,
     StateTrack,
     double_fields,
+    field_kind,
 )
 
 PACKAGE = "imu_emulator"
@@ -60,6 +61,10 @@ class SchemaSpec:
     message_encoding: str
 
 
+_SCALAR_TYPES = {"double": _Field.TYPE_DOUBLE, "float": _Field.TYPE_FLOAT,
+                 "bool": _Field.TYPE_BOOL}
+
+
 def _field(name: str, number: int, field_type: int, label: int = _Field.LABEL_OPTIONAL) -> _Field:
     return _Field(name=name, number=number, type=field_type, label=label)
 
@@ -68,7 +73,7 @@ def _message(name: str, track_type: type) -> descriptor_pb2.DescriptorProto:
     doubles = double_fields(track_type)
     message = descriptor_pb2.DescriptorProto(name=name)
     label = _Field.LABEL_REPEATED if track_type is ImuTrack else _Field.LABEL_OPTIONAL
-    message.field.extend(_field(f, k + 1, _Field.TYPE_DOUBLE, label)
+    message.field.extend(_field(f, k + 1, _SCALAR_TYPES[field_kind(track_type, f)], label)
                          for k, f in enumerate(doubles))
     if track_type is FilterTrack:
         n = FILTER_FIELD_NUMBERS

@@ -136,8 +136,9 @@ class FilterTrack(_Rows):
 class IntegrityTrack(_Rows):
     """``imu_emulator.NavIntegrity`` rows (``/nav/integrity``), at the nav times: true
     horizontal and vertical position errors (HPE, VPE), the filter's protection levels (HPL,
-    VPL, :mod:`imu_emulator.nav.integrity`), the alert limits, and the epoch's flags as 0 or 1:
-    misleading (HPE > HPL), hazardous (HPE > HAL >= HPL), unavailable (HPL > HAL)."""
+    VPL, :mod:`imu_emulator.nav.integrity`; protobuf floats, :data:`FIELD_KINDS`), the alert
+    limits (doubles), and the epoch's flags as bools, from the float64 values: misleading
+    (HPE > HPL), hazardous (HPE > HAL >= HPL), unavailable (HPL > HAL)."""
 
     time_s: np.ndarray
     hpe_m: np.ndarray
@@ -168,8 +169,21 @@ class FixTrack(_Rows):
     position_covariance: np.ndarray
 
 
+FIELD_KINDS: dict[type, dict[str, str]] = {IntegrityTrack: {
+    "hpe_m": "float", "hpl_m": "float", "vpe_m": "float", "vpl_m": "float",
+    "misleading": "bool", "hazardous": "bool", "unavailable": "bool"}}
+"""Scalar fields stored as protobuf ``float`` (binary32: relative precision 2^-24, under 1 mm
+up to 16 km) or ``bool`` instead of ``double``; read back as float64 and bool."""
+
+
+def field_kind(track_type: type, name: str) -> str:
+    """``"double"``, ``"float"`` or ``"bool"``: the protobuf type of a scalar track field."""
+    return FIELD_KINDS.get(track_type, {}).get(name, "double")
+
+
 def double_fields(track_type: type) -> tuple[str, ...]:
-    """Names of the one-double-per-row fields of a track type, in field-number order."""
+    """Names of the one-value-per-row fields of a track type, in field-number order (doubles
+    unless :data:`FIELD_KINDS` makes them float or bool)."""
     names = tuple(f.name for f in fields(track_type))
     if track_type is FilterTrack:
         return names[: names.index(FILTER_ARRAY_FIELDS[0])]
@@ -178,7 +192,8 @@ def double_fields(track_type: type) -> tuple[str, ...]:
 
 def empty(track_type: type, extra_names: tuple[str, ...] = ()) -> object:
     """A track of zero rows."""
-    columns = {name: np.zeros(0) for name in double_fields(track_type)}
+    columns = {name: np.zeros(0, bool if field_kind(track_type, name) == "bool" else float)
+               for name in double_fields(track_type)}
     if track_type is FilterTrack:
         m = len(extra_names)
         columns.update(gps_used=np.zeros(0, bool), extra_states=np.zeros((0, m)),

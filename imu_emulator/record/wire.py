@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-WIRE_VARINT, WIRE_I64, WIRE_LEN = 0, 1, 2
+WIRE_VARINT, WIRE_I64, WIRE_LEN, WIRE_I32 = 0, 1, 2, 5
 MESSAGE_OPCODE = 0x05
 RECORD_PREFIX_BYTES = 9  # opcode (1) + record length (8)
 MESSAGE_HEADER_BYTES = 2 + 4 + 8 + 8  # channel id, sequence, log_time, publish_time
@@ -66,6 +66,11 @@ def const(name: str, data: bytes) -> Segment:
 def double_field(number: int, name: str) -> list[Segment]:
     """Protobuf ``double`` field: tag + 8 bytes."""
     return [const(f"_tag_{name}", tag(number, WIRE_I64)), Segment(name, "<f8")]
+
+
+def float_field(number: int, name: str) -> list[Segment]:
+    """Protobuf ``float`` field: tag + 4 bytes (IEEE binary32)."""
+    return [const(f"_tag_{name}", tag(number, WIRE_I32)), Segment(name, "<f4")]
 
 
 def bool_field(number: int, name: str) -> list[Segment]:

@@ -328,9 +328,8 @@ class LogWriter:
         columns = {"time_s": epochs.time_s, "hpe_m": epochs.hpe_m, "hpl_m": epochs.hpl_m,
                    "vpe_m": epochs.vpe_m, "vpl_m": epochs.vpl_m,
                    "hal_m": np.full(n, epochs.hal_m), "val_m": np.full(n, epochs.val_m),
-                   "misleading": epochs.misleading.astype(float),
-                   "hazardous": epochs.hazardous.astype(float),
-                   "unavailable": epochs.unavailable.astype(float)}
+                   "misleading": epochs.misleading, "hazardous": epochs.hazardous,
+                   "unavailable": epochs.unavailable}
         self._fixed("/nav/integrity", payloads.track_layout("NavIntegrity"), columns,
                     np.asarray(epochs.time_s, np.float64))
         self._events([(float(t), f"alarm:{kind}", "nav") for t, kind in alarms],
