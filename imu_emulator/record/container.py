@@ -59,7 +59,7 @@ MAGIC = b"\x89MCAP0\r\n"
 CHUNK_TARGET_BYTES = 1 << 20
 """Uncompressed bytes per chunk (the mcap writers' default order of magnitude)."""
 COMPRESSIONS = ("zstd", "lz4", "")
-_ZSTD_LEVEL = 1  # vs the default 3: half the time, 4% larger on /imu, the same on /imu/ros
+_ZSTD_LEVEL = 3  # zstd default; level 1 took half the compression time for a 9 % larger log
 _FOOTER_BYTES = wire.RECORD_PREFIX_BYTES + 8 + 8 + 4
 _INDEX_HEADER = struct.Struct("<BQHI")  # Message Index: opcode, length, channel, records length
 _CHUNK_HEAD = struct.Struct("<QQQI")  # Chunk: start, end, uncompressed size, uncompressed crc
