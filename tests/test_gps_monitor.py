@@ -101,6 +101,6 @@ def test_a_position_step_is_alarmed_in_the_log_and_excluded(stepped, tmp_path):
 def test_a_slow_ramp_is_detected_within_the_time_to_alert_and_excluded(stepped):
     """A 2 m/s ramp (120 m after the minute): the lag of the filter behind it grows until
     the test trips (slower ramps are partly followed first: 1 m/s is alarmed after ~11 s,
-    0.5 m/s after ~19 s on this flight)."""
+    0.5 m/s after ~19 s, 0.25 m/s after ~45 s on this flight: beyond the time to alert)."""
     _detected_and_excluded(renavigate(stepped, monitor_scenario(_fault(RAMP))),
                            stepped.flight.truth)
