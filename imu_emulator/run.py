@@ -225,7 +225,7 @@ def nav_summary(result: RunResult) -> dict:
         "gps_updates": int(nav.gps_applied.size),
         "gps_rejected": int((~nav.gps_applied).sum()),
         "gps_false_alarm_probability": result.scenario.nav.monitor.false_alarm_probability,
-        "gps_nis_gate": nis_gate(result.scenario.nav.monitor.false_alarm_probability),
+        "gps_nis_gate": nis_gate(result.scenario.nav.monitor.false_alarm_probability).tolist(),
     })
     if result.flight.vertical is not None:
         out["approach_containment"] = segment_containment(

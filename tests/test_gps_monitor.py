@@ -26,7 +26,6 @@ EXCLUDED_MIN = 0.85  # share of the faulted fixes rejected from the first alarm 
 HORIZONTAL_ERROR_MAX_M = 5.0  # the nav during the fault (the step is 30 m, the ramp 120 m)
 BINOMIAL_P_MIN = 1e-3
 STEP = {"kind": "step", "step_m": 30.0}
-RAMP = {"kind": "ramp", "ramp_mps": 2.0}
 
 
 def monitor_scenario(gps: dict, false_alarm_probability: float = 1e-5):
@@ -98,9 +97,11 @@ def test_a_position_step_is_alarmed_in_the_log_and_excluded(stepped, tmp_path):
     assert nav["gps_rejected"] == len(alarms) and nav["gps_updates"] > nav["gps_rejected"]
 
 
-def test_a_slow_ramp_is_detected_within_the_time_to_alert_and_excluded(stepped):
-    """A 2 m/s ramp (120 m after the minute): the lag of the filter behind it grows until
-    the test trips (slower ramps are partly followed first: 1 m/s is alarmed after ~11 s,
-    0.5 m/s after ~19 s, 0.25 m/s after ~45 s on this flight: beyond the time to alert)."""
-    _detected_and_excluded(renavigate(stepped, monitor_scenario(_fault(RAMP))),
-                           stepped.flight.truth)
+@pytest.mark.parametrize("ramp_mps", [2.0, 1.0])
+def test_a_slow_ramp_is_detected_within_the_time_to_alert_and_excluded(stepped, ramp_mps):
+    """A 2 m/s ramp (120 m after the minute) trips the one-update test after 5 s as the lag of
+    the filter behind it grows; a 1 m/s ramp, partly followed first, trips the window test
+    (the NIS summed over the last 10 updates) after 10 s, where the one-update test alone took
+    11 s (0.5 m/s: 15 s against 19 s; 0.25 m/s: 22 s against 45 s on this flight)."""
+    fault = _fault({"kind": "ramp", "ramp_mps": ramp_mps})
+    _detected_and_excluded(renavigate(stepped, monitor_scenario(fault)), stepped.flight.truth)

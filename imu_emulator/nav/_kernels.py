@@ -31,6 +31,9 @@ from imu_emulator.nav._eskf_kernels import (
 from imu_emulator.nav._strapdown_kernels import quat_dcm_into, strapdown_step
 
 EPOCH_TOL_S = 1e-9
+MONITOR_WINDOW_FIXES = 10
+"""Fixes of the GPS monitor's window test (the current one and the last applied ones): 10 s at
+the 1 Hz default, the NPA time to alert."""
 
 
 @njit(cache=True)
@@ -67,7 +70,9 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
         time that is, s; gps_z : (k, 6) lat, lon, alt, v_N, v_E, v_D; gps_r : (6,) variances.
     baro_idx, baro_tau, baro_z (kb,) likewise, baro_r its variance, m^2.
     cov_dt : covariance propagation interval, s. out_idx : (m,) samples whose end is output.
-    nis_gate : a GPS update whose NIS exceeds it is rejected (not applied; inf: none is).
+    nis_gate : (2,) a GPS update is rejected (not applied) if its NIS exceeds ``nis_gate[0]``
+        or, once ``MONITOR_WINDOW_FIXES - 1`` updates were applied, if its NIS plus theirs
+        exceeds ``nis_gate[1]`` (inf: none is).
     reset_idx : sample at whose end the nominal state is set to ``reset_state`` (10,) and the
         sensor-error estimates to zero (the paper's perfect calibration at the coast start);
         -1 for none.
@@ -118,6 +123,8 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
     work9 = np.zeros(9)
     work10 = np.zeros(10)
     v_before = np.zeros(3)
+    window = np.zeros(MONITOR_WINDOW_FIXES - 1)  # NIS of the last applied GPS updates (ring)
+    window_n, window_i = 0, 0
     gi, bi, oi = 0, 0, 0
     n_gps, n_baro, n_out = gps_idx.shape[0], baro_idx.shape[0], out_idx.shape[0]
     gps_since_output = False
@@ -167,7 +174,9 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
                             + (s[3 + i] - v_before[i]) / dt * tau
                     Rm = R_gps
                     mask = all_states
-                    gate = nis_gate
+                    gate = nis_gate[0]
+                    if window_n == window.shape[0]:  # sum over the window <= nis_gate[1]
+                        gate = min(gate, nis_gate[1] - window.sum())
                 else:
                     m = 1
                     # pressure altitude = h + offset (+ noise); h at the reading time
@@ -188,6 +197,10 @@ def navigate_run(s0, aux0, P0, q_diag, arw2, vrw2, n_imu, use_filter, dt_imu, dt
                     for i in range(6):
                         out_innov[gi, i] = np.nan if result == NOT_POSITIVE_DEFINITE else nu[i]
                     out_gps_applied[gi] = ok
+                    if ok and window.shape[0] > 0:
+                        window[window_i] = np.sum(nu * nu)
+                        window_i = (window_i + 1) % window.shape[0]
+                        window_n = min(window_n + 1, window.shape[0])
                     gps_since_output = True
                     gi += 1
                 else:

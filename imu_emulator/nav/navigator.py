@@ -47,10 +47,16 @@ R_FLOOR_M2 = 1e-6  # (1 mm)^2: keeps S positive definite for a noise-free sensor
 GPS_DOF = 6  # position and velocity of the antenna
 
 
-def nis_gate(false_alarm_probability: float) -> float:
-    """The NIS above which a GPS update is rejected: the chi-square quantile with 6 degrees of
-    freedom exceeded with ``false_alarm_probability`` by a consistent filter."""
-    return float(chi2.isf(false_alarm_probability, GPS_DOF))
+def nis_gate(false_alarm_probability: float) -> np.ndarray:
+    """(2,) the GPS monitor's gates: the NIS of one update against the chi-square quantile
+    with 6 degrees of freedom exceeded with ``false_alarm_probability`` P by a consistent
+    filter, and the NIS summed over the window of N = ``MONITOR_WINDOW_FIXES`` updates (the
+    independent innovations of a consistent filter: chi-square with 6 N degrees of freedom)
+    against its quantile at P / N. The window catches a slow ramp that the filter partly
+    follows before one update's NIS shows it, and adds at most P / N to the false alarms."""
+    window = _kernels.MONITOR_WINDOW_FIXES
+    return np.array([chi2.isf(false_alarm_probability, GPS_DOF),
+                     chi2.isf(false_alarm_probability / window, GPS_DOF * window)])
 
 
 def initial_covariance(config: FilterConfig, sigmas: ImuErrorSigmas,
@@ -166,7 +172,7 @@ class _Packed:
     baro_r: float
     cov_dt: float
     out_idx: np.ndarray
-    nis_gate: float
+    nis_gate: np.ndarray
     reset_idx: int
     reset_state: np.ndarray
 
