@@ -254,7 +254,8 @@ def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, tr
                 m = 6
                 gps_innovation(s, C, Kg, th, dt, lever_b, n_imu, gps_z[gi], gps_tau[gi],
                                v_before, w_b, h_pred, H, z)
-                Rm, mask, gate = R_gps, all_states, nis_gate
+                # one update's gate: the window test sees no fault on the fault-free centre
+                Rm, mask, gate = R_gps, all_states, nis_gate[0]
             else:
                 m = 1
                 baro_innovation(s, aux, baro_z[bi], baro_tau[bi], n_imu, H, z)

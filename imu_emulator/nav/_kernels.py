@@ -30,6 +30,9 @@ from imu_emulator.nav.layout import AUX_BA, AUX_BARO, AUX_BG, BA, R, V
 from imu_emulator.rotations import quat_dcm_into
 
 EPOCH_TOL_S = 1e-9
+MONITOR_WINDOW_FIXES = 10
+"""Fixes of the GPS monitor's window test (the current one and the last applied ones): 10 s at
+the 1 Hz default, the NPA time to alert."""
 
 
 @njit(cache=True)
@@ -88,7 +91,10 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
     ----------
     s0 : (10,) initial nominal state at the first interval's start; aux0 : (19,) initial
         sensor-error and baro-offset estimates (layouts of :mod:`.layout`).
-    model : FilterModel (P0, process noise, n_imu, use_filter, covariance interval, NIS gate).
+    model : FilterModel (P0, process noise, n_imu, use_filter, covariance interval, NIS gates:
+        a GPS update is rejected (not applied) if its NIS exceeds ``nis_gate[0]`` or, once
+        ``MONITOR_WINDOW_FIXES - 1`` updates were applied, if its NIS plus theirs exceeds
+        ``nis_gate[1]``; inf: none is).
     imu : Increments, the raw record. gps, baro : GpsEpochs, BaroEpochs, what reaches the
         filter and at which sample's end.
     schedule : Schedule, the output samples and the coast start's reset (the paper's perfect
@@ -137,6 +143,8 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
     work9 = np.zeros(9)
     work10 = np.zeros(10)
     v_before = np.zeros(3)
+    window = np.zeros(MONITOR_WINDOW_FIXES - 1)  # NIS of the last applied GPS updates (ring)
+    window_n, window_i = 0, 0
     gi, bi, oi = 0, 0, 0
     n_gps, n_baro, n_out = gps.idx.shape[0], baro.idx.shape[0], schedule.out_idx.shape[0]
     gps_since_output = False
@@ -169,7 +177,9 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
                                    v_before, w_b, h_pred, H, z)
                     Rm = R_gps
                     mask = all_states
-                    gate = model.nis_gate
+                    gate = model.nis_gate[0]
+                    if window_n == window.shape[0]:  # sum over the window <= model.nis_gate[1]
+                        gate = min(gate, model.nis_gate[1] - window.sum())
                 else:
                     m = 1
                     baro_innovation(s, aux, baro.z[bi], baro.tau[bi], n_imu, H, z)
@@ -186,6 +196,10 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
                     for i in range(6):
                         out.innov[gi, i] = np.nan if result == NOT_POSITIVE_DEFINITE else nu[i]
                     out.gps_applied[gi] = ok
+                    if ok and window.shape[0] > 0:
+                        window[window_i] = np.sum(nu * nu)
+                        window_i = (window_i + 1) % window.shape[0]
+                        window_n = min(window_n + 1, window.shape[0])
                     gps_since_output = True
                     gi += 1
                 else:

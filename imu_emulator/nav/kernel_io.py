@@ -23,7 +23,7 @@ class FilterModel(NamedTuple):
     n_imu: int  # 15, 21 or 27 IMU error states
     use_filter: bool  # False mechanizes only
     cov_dt: float  # covariance propagation interval, s
-    nis_gate: float  # a GPS update whose NIS exceeds it is rejected (inf: none is)
+    nis_gate: np.ndarray  # (2,) one update's and the window's NIS gates (inf: none rejects)
 
 
 class Increments(NamedTuple):
