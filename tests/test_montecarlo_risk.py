@@ -1,6 +1,7 @@
 """The linear risk engine against the full engine on one real (short) JSBSim hold: the map
 reproduces full navigations of units at 3, 6 and 10 sigma (the linearization error), its noise
-part has the spread of fresh realizations, its tail agrees with the full engine's plain Monte
+part (covariance analysis of every random process along the flight) has the covariance of
+full-engine realizations, its tail agrees with the full engine's plain Monte
 Carlo (P ~ 1e-2; slow: 1e-3) and with the full engine's importance sampling at ~1e-5, and the
 spec inversion's answer is confirmed by the full engine."""
 
@@ -13,10 +14,11 @@ from scipy import optimize, stats
 from imu_emulator import scenario as scenario_io
 from imu_emulator.montecarlo import statistics
 from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.integrity import integrity_monte_carlo
 from imu_emulator.montecarlo.linear import linear_map, outage_errors, unit_values
 from imu_emulator.montecarlo.linear_spec import invert_spec_linear
 from imu_emulator.montecarlo.population import population_from_config
-from imu_emulator.montecarlo.risk import at_row, full_importance, linear_risk
+from imu_emulator.montecarlo.risk import at_row, full_importance, linear_integrity, linear_risk
 from imu_emulator.montecarlo.spec import invert_spec
 from imu_emulator.montecarlo.study import MAX, monte_carlo
 from imu_emulator.montecarlo.tail import Z95, directional_tail, gaussian_tail
@@ -27,12 +29,12 @@ POPULATION = {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4},
               "accel": {"bias_ug": {"dist": "normal", "sigma": 200.0}}}
 
 
-def short_scenario(navigator: str, imu: dict, population: dict):
+def short_scenario(navigator: str, imu: dict, population: dict, nav: dict | None = None):
     return scenario_io.from_dict({
         "name": "short", "seed": 5, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
         "imu": {"preset": "perfect", "rate_hz": 5.0, **imu},
-        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}},
+        "nav": {"output_hz": 1.0, "filter": {"covariance_rate_hz": 5.0}, **(nav or {})},
         "record": {"imu_ros_hz": 5.0},
         "montecarlo": {"navigator": navigator, "population": population}})
 
@@ -93,19 +95,90 @@ def test_map_of_the_engines_own_runs(case):
     np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
 
 
-def test_noise_part_has_the_spread_of_fresh_realizations(noisy):
-    """The map's noise covariance (64 realizations) against 64 others at the outage end: the
-    variance ratio inside the F(64, 64) 99.9% interval, per axis."""
-    _, population, shared, lmap = noisy
-    assert lmap.noise.shape[2] == 64
-    runs = np.arange(64)
-    centers = unit_values(population, np.zeros((64, len(lmap.names))))
-    fresh = outage_errors(shared, centers, 64, runs)[:, lmap.end_row] - lmap.center[
-        lmap.end_row]
-    ratio = np.diag(lmap.covariance(lmap.end_row) - lmap.J[lmap.end_row] @ lmap.J[
-        lmap.end_row].T) / np.mean(fresh**2, axis=0)
-    lo, hi = stats.f.ppf([0.0005, 0.9995], 64, 64)
-    assert np.all((lo < ratio) & (ratio < hi)), ratio
+def test_map_follows_the_coast_start(flight):
+    """With ``nav.coast_start = "truth"`` (the default scenario's calibration) the map's
+    navigations reset at the outage start as the full engine's do: its max error at a Monte
+    Carlo's own draws is that Monte Carlo's."""
+    s = short_scenario("filter", {}, {"gyro": {"misalignment": POPULATION["gyro"][
+        "misalignment"]}}, {"coast_start": "truth"})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    assert shared.coast[0] >= 0
+    lmap = linear_map(shared, population)
+    result = monte_carlo(shared, population, 20)
+    z = population.standard_draws(result.runs, "gyro.misalignment")[:, population.terms[
+        0].varying]
+    linear_max = np.linalg.norm(lmap.errors(z), axis=2).max(axis=1)
+    np.testing.assert_allclose(linear_max, result.fields[MAX], rtol=LINEARIZATION_TOL)
+
+
+HMI_HAL_M, HMI_INTEGRITY_RISK, HMI_UNITS = 26.5, 0.1, 3000
+
+
+@pytest.mark.slow
+def test_linear_p_hmi_against_the_full_engine(flight):
+    """P(HMI) on the map (HPE > HAL at the epochs whose HPL <= HAL, the HPL from the center
+    unit's filter covariance) against the full engine's integrity Monte Carlo (every unit
+    navigated with its own filter, HPL and HPE per epoch) at P ~ 1e-2: the unit-level
+    estimate's Clopper-Pearson interval holds the map's, about half the coast's epochs have
+    HPL <= HAL, and the HPL masking matters (P(max error > HAL) is many times larger)."""
+    s = short_scenario("filter", {}, {"gyro": {"misalignment": POPULATION["gyro"][
+        "misalignment"]}}, {"coast_start": "truth"})
+    s = dataclasses.replace(s, containment=dataclasses.replace(
+        s.containment, hal_m=HMI_HAL_M, integrity_risk=HMI_INTEGRITY_RISK))
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    lmap = linear_map(shared, population)
+    linear = linear_integrity(lmap, HMI_HAL_M, HMI_INTEGRITY_RISK, np.random.default_rng(8))
+    assert 0.3 < linear.available.mean() < 0.7
+    assert 3e-3 < linear.over_coast.probability < 3e-2
+    plain = linear_risk(lmap, HMI_HAL_M, np.random.default_rng(9)).max_in_outage
+    assert plain.probability > 10.0 * linear.over_coast.probability
+    assert linear.at_worst.probability <= linear.over_coast.upper
+    full = integrity_monte_carlo(shared, flight, population, HMI_UNITS, batch=64)
+    np.testing.assert_allclose(full.hpl_m[0], linear.hpl_m, rtol=1e-2)
+    p, lo, hi = full.p_hmi_unit()
+    assert full.hazardous.any(axis=1).sum() > 10
+    assert lo <= linear.over_coast.probability <= hi, (p, lo, hi, linear.over_coast)
+
+
+NOISE_PROCESSES = {"gyro": {"random_walk_deg_rh": [0.05] * 3, "bias_instability_deg_h": [0.5] * 3,
+                            "bias_correlation_s": 60.0, "rate_random_walk_deg_h_rh": [2.0] * 3},
+                   "accel": {"random_walk_mps_rh": [0.05] * 3, "bias_instability_ug": [300.0] * 3,
+                             "bias_correlation_s": 100.0, "rate_random_walk_ug_rh": [100.0] * 3}}
+ENSEMBLE = 128
+
+
+@pytest.mark.parametrize("navigator", ["filter", "free_inertial"])
+def test_noise_covariance_against_full_engine_ensemble(flight, navigator):
+    """The covariance analysis (every random process: ARW, VRW, Gauss-Markov and rate random
+    walk on both sensors) against 128 realizations navigated by the full engine: at the outage
+    start, a third in and its end, per axis, the ensemble's mean square over the exact
+    variance inside the chi^2(128) / 128 99.9% interval; the correlation between the end and
+    the third-in row inside the Fisher-z 99.9% interval; the joint noise columns reproduce the
+    exact covariance at the end row."""
+    s = short_scenario(navigator, NOISE_PROCESSES,
+                       {"gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4}}})
+    population = population_from_config(s.montecarlo, s.seed)
+    shared = prepare(s, flight, population)
+    lmap = linear_map(shared, population)
+    # 1 + 2 x 6, and the center for the filter covariance
+    assert lmap.navigations == (14 if navigator == "filter" else 13)
+    centers = unit_values(population, np.zeros((ENSEMBLE, len(lmap.names))))
+    fresh = outage_errors(shared, centers, ENSEMBLE, np.arange(ENSEMBLE)) - lmap.center
+    lo, hi = stats.chi2.ppf([0.0005, 0.9995], ENSEMBLE) / ENSEMBLE
+    mid, end = len(lmap.time_s) // 3, lmap.end_row
+    for k in (0, mid, end):
+        ratio = np.mean(fresh[:, k] ** 2, axis=0) / np.diag(lmap.noise_cov[k])
+        assert np.all((lo < ratio) & (ratio < hi)), (k, ratio)
+    n_end, n_mid = lmap.noise[end], lmap.noise[mid]
+    np.testing.assert_allclose(n_end @ n_end.T, lmap.noise_cov[end], rtol=1e-6)
+    for axis in (0, 1):
+        exact = (n_end[axis] @ n_mid[axis]) / np.sqrt(lmap.noise_cov[end][axis, axis]
+                                                      * lmap.noise_cov[mid][axis, axis])
+        seen = np.corrcoef(fresh[:, end, axis], fresh[:, mid, axis])[0, 1]
+        half = stats.norm.ppf(0.9995) / np.sqrt(ENSEMBLE - 3)
+        assert abs(np.arctanh(seen) - np.arctanh(exact)) < half, (axis, seen, exact)
 
 
 def hal_for(lmap, risk: float) -> float:

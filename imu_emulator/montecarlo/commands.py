@@ -5,7 +5,9 @@ bad input raises ScenarioError / ImuEmulatorError before anything flies.
 Files written to ``out_dir``:
 
 - ``montecarlo``: ``<name>.montecarlo.parquet`` (one row per run) and ``<name>.montecarlo.json``
-  (the report); with ``--engine linear|both`` also ``<name>.linear.json``;
+  (the report; with the filter navigator its ``integrity`` block, :mod:`.integrity`, and the
+  Stanford diagram over every unit's coast epochs, ``<name>.stanford.png``); with
+  ``--engine linear|both`` also ``<name>.linear.json``;
 - ``spec``: ``<name>.spec.json`` (the answer, the classes) and, with ``--engine full``,
   ``<name>.spec.parquet`` (each run's critical sigma);
 - ``sweep``: ``<grid>.sweep.parquet`` (one row per cell).
@@ -26,6 +28,8 @@ from imu_emulator.flight.session import fly
 from imu_emulator.imu import ImuModel
 from imu_emulator.montecarlo import study, sweep
 from imu_emulator.montecarlo.engine import prepare
+from imu_emulator.montecarlo.integrity import integrity_monte_carlo
+from imu_emulator.montecarlo.integrity import report_text as integrity_report_text
 from imu_emulator.montecarlo.linear import linear_map
 from imu_emulator.montecarlo.linear_spec import (
     CONFIRM_UNITS,
@@ -39,6 +43,8 @@ from imu_emulator.montecarlo.population import (
 )
 from imu_emulator.montecarlo.risk import (
     DIRECTIONS,
+    integrity_report,
+    linear_integrity,
     linear_report,
     linear_report_text,
     linear_risk,
@@ -93,8 +99,31 @@ def _write_json(path: Path, doc: dict) -> None:
 def _linear_study(s: Scenario, shared, population: Population, hal_m: float) -> dict:
     t = time.perf_counter()
     lmap = linear_map(shared, population)
-    answer = linear_risk(lmap, hal_m, stage_rng(s.seed, "risk"))
-    return linear_report(lmap, answer, time.perf_counter() - t)
+    rng = stage_rng(s.seed, "risk")
+    answer = linear_risk(lmap, hal_m, rng)
+    integrity = (linear_integrity(lmap, hal_m, s.containment.integrity_risk, rng)
+                 if lmap.filter_cov is not None else None)
+    return linear_report(lmap, answer, time.perf_counter() - t, integrity)
+
+
+def _integrity_study(s: Scenario, shared, flight: Flight, population: Population, runs: int,
+                     doc: dict, out: Path) -> Path | None:
+    """The filter's integrity over the same units (navigated again, in-process, keeping every
+    coast epoch's covariance): ``doc["integrity"]`` and the Stanford diagram over every unit's
+    epochs; None without the filter (free-inertial has no protection level)."""
+    if not shared.use_filter:
+        doc["integrity"] = None
+        return None
+    from analysis.integrity import draw_stanford
+
+    result = integrity_monte_carlo(shared, flight, population, runs)
+    hal = s.containment.hal_m
+    doc["integrity"] = result.report(hal)
+    png = out / f"{s.name}.stanford.png"
+    png.parent.mkdir(parents=True, exist_ok=True)
+    draw_stanford(result.hpl_m, result.hpe_m, hal, png,
+                  title=f"{s.name}: Stanford diagram, {result.units} units' coast epochs")
+    return png
 
 
 def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None = None,
@@ -134,11 +163,16 @@ def montecarlo_command(path: str, *, runs: int | None = None, dask: str | None =
             result = study.monte_carlo(shared, population, runs or s.montecarlo.runs,
                                        dask=dask, on_batch=bar)
         doc = study.report(result, hal)
+        stanford = _integrity_study(s, shared, flight, population, result.runs.size, doc, out)
         table, summary = out / f"{s.name}.montecarlo.parquet", out / f"{s.name}.montecarlo.json"
         _write_json(summary, doc)
         result.write_parquet(table)
         print(study.report_text(doc))
+        if stanford is not None:
+            print(integrity_report_text(doc["integrity"]))
         print(f"runs: {table}\nreport: {summary}")
+        if stanford is not None:
+            print(f"Stanford diagram: {stanford}")
     if engine in ("linear", "both"):
         lin = _linear_study(s, shared, population, hal)
         summary = out / f"{s.name}.linear.json"
@@ -202,10 +236,12 @@ def spec_command(path: str, *, hal_m: float | None = None, risk: float = 1e-3,
                "map_navigations": r.map_navigations, "directions": r.directions,
                "classes": [{"name": n, "f": f, "p_exceed_linear": p} for n, f, p in r.classes],
                "full_confirmation": None if c is None else {
-                   **vars(c.estimate), "units": c.units, "navigated": c.navigated,
+                   **vars(c.estimate), "controlled": list(r.controlled),
+                   "difference": c.difference, "units": c.units, "navigated": c.navigated,
                    "exceeding": c.exceeding,
                    "max_linearization": c.max_linearization, "support_ok": c.support_ok,
                    "wall_s": r.confirm_s},
+               "p_hmi": None if r.integrity is None else integrity_report(r.integrity),
                "plain_monte_carlo_runs_to_bound_risk": r.plain_runs,
                "linear_wall_s": r.linear_s}
         summary = out / f"{s.name}.spec.json"

@@ -14,7 +14,11 @@ is one smooth, increasing function of sigma from one set of directions (common r
 and the answer is its root P(sigma*) = risk (Brent's method on log sigma); the 95% interval of
 sigma* is where the interval of P(sigma) crosses the risk. The full engine then navigates
 units drawn around the failure region at sigma* with importance weights
-(:func:`.risk.full_importance`) and its P(sigma*) must cover the risk.
+(:func:`.risk.full_importance`) and its P(sigma*) must cover the risk. The map's own errors at
+the same units are the control variate (Glasserman 2004, sec. 4.1): P_full = P_map + E[w
+(1_full - 1_map)], the second term estimated from the units, nonzero only where the engines
+disagree, so :data:`CONFIRM_UNITS` units confirm to the curve's own precision; the plain
+importance estimate is printed beside it.
 
 Plain Monte Carlo of the full engine would need :func:`.spec.minimum_runs` runs (3.0e7 at
 1e-7 with 95% confidence, no exceedance) to bound the same risk; the result prints that cost at
@@ -33,7 +37,14 @@ from imu_emulator.errors import ImuEmulatorError
 from imu_emulator.flight.flown import Flight
 from imu_emulator.montecarlo.engine import prepare
 from imu_emulator.montecarlo.linear import LinearMap, linear_map
-from imu_emulator.montecarlo.risk import DIRECTIONS, FullImportance, full_importance
+from imu_emulator.montecarlo.risk import (
+    DIRECTIONS,
+    FullImportance,
+    LinearIntegrity,
+    full_importance,
+    linear_integrity,
+    protection_levels,
+)
 from imu_emulator.montecarlo.spec import (
     PAPER_CLASSES,
     REFERENCE_SIGMA,
@@ -41,12 +52,12 @@ from imu_emulator.montecarlo.spec import (
     misalignment_population,
     spec_heading,
 )
-from imu_emulator.montecarlo.tail import Z95, critical_radii, unit_directions
+from imu_emulator.montecarlo.tail import Z95, TailProbability, critical_radii, unit_directions
 from imu_emulator.scenario_schema import Scenario
 from imu_emulator.seeds import stage_rng
 from imu_emulator.units import RAD_TO_ARCSEC, URAD_TO_RAD
 
-CONFIRM_UNITS = 100  # full-engine units of the confirmation (+-20% at 1e-7)
+CONFIRM_UNITS = 32  # full-engine units of the confirmation
 SIGMA_BRACKET = (1e-9, 1.0)  # rad of cross-axis coupling
 PLAIN_CONFIDENCE = 0.95
 
@@ -92,6 +103,12 @@ class LinearSpecResult:
     sigma_estimate : P(sigma) = risk on the map; sigma_interval its 95% interval.
     classes : (name, f, P on the map if 1-sigma = f) for the paper's classes.
     confirm : the full engine's importance-sampled P at sigma_estimate (None: not run).
+    controlled : (P, lower, upper) the full engine's P at sigma_estimate with the map as
+        control variate: P_map(sigma) + confirm.difference, 95% from the curve's and the
+        difference's standard errors (None: not confirmed).
+    integrity : P(HMI) on the map at sigma_estimate (:func:`.risk.linear_integrity`, the HPL
+        from the filter's covariance over the reference population's flight; None
+        free-inertial).
     map_navigations : full-engine navigations the map took; directions : sampled.
     plain_runs : full-engine plain Monte Carlo runs to bound ``risk`` (no exceedance).
     linear_s, confirm_s : wall time of the map and root, of the confirmation (after the
@@ -104,6 +121,8 @@ class LinearSpecResult:
     sigma_interval: tuple[float, float]
     classes: tuple[tuple[str, float, float], ...]
     confirm: FullImportance | None
+    controlled: tuple[float, float, float] | None
+    integrity: LinearIntegrity | None
     map_navigations: int
     directions: int
     plain_runs: int
@@ -126,6 +145,21 @@ def risk_curve(lmap: LinearMap, hal_m: float, rng: np.random.Generator, count: i
     return RiskCurve(critical_radii(lmap.center, lmap.J, u, hal_m, lmap.noise, x), dims)
 
 
+def _integrity(at: LinearMap, curve: RiskCurve, sigma: float, hal_m: float,
+               integrity_risk: float, rng: np.random.Generator, count: int
+               ) -> LinearIntegrity:
+    """P(HMI) over the coast at sigma: the curve's P(sigma) itself when HPL <= HAL over the
+    whole outage (then HMI is exceedance), else sampled over the epochs with HPL <= HAL."""
+    hpl = protection_levels(at, integrity_risk)
+    if not np.all(hpl <= hal_m):
+        return linear_integrity(at, hal_m, integrity_risk, rng, count, worst=False)
+    p = curve.probability(sigma)
+    half = curve.probability(sigma, Z95) - p
+    return LinearIntegrity(hal_m, integrity_risk, hpl, hpl <= hal_m, at.end_row, None,
+                           math.nan, TailProbability(p, max(p - half, 0.0), p + half,
+                                                     "directional", curve.t.size))
+
+
 def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk: float,
                        directions: int = DIRECTIONS, confirm_units: int = CONFIRM_UNITS,
                        use_filter: bool | None = None, dask=None) -> LinearSpecResult:
@@ -145,15 +179,22 @@ def invert_spec_linear(scenario: Scenario, flight: Flight, *, hal_m: float, risk
     sigma = curve.root(risk)
     interval = (curve.root(risk, Z95), curve.root(risk, -Z95))
     classes = tuple((name, f, curve.probability(f)) for name, f in PAPER_CLASSES)
+    at = dataclasses.replace(lmap, J=lmap.J * (sigma / REFERENCE_SIGMA))
+    integrity = (_integrity(at, curve, sigma, hal_m, scenario.containment.integrity_risk, rng,
+                            directions) if at.filter_cov is not None else None)
     t1 = time.perf_counter()
-    confirm = None
+    confirm, controlled = None, None
     if confirm_units:
-        at = dataclasses.replace(lmap, J=lmap.J * (sigma / REFERENCE_SIGMA))
         confirm = full_importance(shared, misalignment_population(sigma, scenario.seed), at,
                                   hal_m, rng, confirm_units, dask=dask)
+        p_map = curve.probability(sigma)
+        se = math.hypot(curve.probability(sigma, 1.0) - p_map, confirm.difference_se)
+        p = p_map + confirm.difference
+        controlled = (p, max(p - Z95 * se, 0.0), p + Z95 * se + confirm.skipped_mass)
     return LinearSpecResult(
         hal_m=hal_m, risk=risk, sigma_estimate=sigma, sigma_interval=interval,
-        classes=classes, confirm=confirm, map_navigations=lmap.navigations,
+        classes=classes, confirm=confirm, controlled=controlled, integrity=integrity,
+        map_navigations=lmap.navigations,
         directions=directions, plain_runs=minimum_runs(risk, PLAIN_CONFIDENCE),
         use_filter=shared.use_filter, window_s=shared.window_s, linear_s=t1 - t0,
         confirm_s=time.perf_counter() - t1)
@@ -175,13 +216,16 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
     ]
     if r.confirm is not None:
         c = r.confirm
-        covered = c.estimate.lower <= r.risk <= c.estimate.upper
+        p, lo_c, hi_c = r.controlled
+        covered = lo_c <= r.risk <= hi_c
         lines.append(
-            f"  full engine    P at that sigma = {c.estimate.probability:.4g} "
-            f"[{c.estimate.lower:.4g}, {c.estimate.upper:.4g}] (importance sampling, 95%, "
-            f"{c.units} units drawn, {c.navigated} navigated, {c.exceeding} exceed, "
-            f"{r.confirm_s:.1f} s): "
+            f"  full engine    P at that sigma = {p:.4g} [{lo_c:.4g}, {hi_c:.4g}] (importance "
+            f"sampling, the map as control variate, 95%; {c.units} units drawn, "
+            f"{c.navigated} navigated, {c.exceeding} exceed, full minus map "
+            f"{c.difference:.3g}, {r.confirm_s:.1f} s): "
             f"{'covers' if covered else 'DOES NOT cover'} the risk {r.risk:g}")
+        lines.append(f"                 plain importance estimate {c.estimate.probability:.4g} "
+                     f"[{c.estimate.lower:.4g}, {c.estimate.upper:.4g}]")
         lines.append(f"                 largest full-vs-linear difference of a unit's max "
                      f"error {c.max_linearization:.2e} (support condition "
                      f"{'met' if c.support_ok else 'NOT met'})")
@@ -189,6 +233,11 @@ def linear_spec_text(r: LinearSpecResult, scenario_name: str) -> str:
         lines.append(f"  plain Monte Carlo of the full engine to bound {r.risk:g} (95%, no "
                      f"exceedance): {r.plain_runs:.3g} runs, {hours:.3g} h at the measured "
                      f"{r.full_units_per_s:.3g} units/s")
+    if r.integrity is not None:
+        i = r.integrity
+        lines.append(f"  P(HMI) at that sigma (error > HAL while HPL <= HAL, integrity risk "
+                     f"{i.integrity_risk:g}; HPL <= HAL at {int(i.available.sum())} of "
+                     f"{i.available.size} epochs): over the coast {i.over_coast.text()}")
     lines.append(f"{'paper class (Farrell 1999)':<28}{'f':>8}{'urad':>9}   P(exceed) on the "
                  "linear engine if 1-sigma = f")
     for name, f, p in r.classes:

@@ -38,6 +38,9 @@ from imu_emulator.nav.layout import AUX_BA, AUX_BARO, AUX_BG, BA, R, V
 from imu_emulator.rotations import quat_dcm_into
 
 EPOCH_TOL_S = 1e-9
+MONITOR_WINDOW_FIXES = 10
+"""Fixes of the GPS monitor's window test (the current one and the last applied ones): 10 s at
+the 1 Hz default, the NPA time to alert."""
 
 
 @njit(cache=True)
@@ -51,6 +54,41 @@ def _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, model, A, Phi, T, W):
     sums_C[:, :, :] = 0.0
     dv_n_sum[:] = 0.0
     sums_gyro[:, :] = 0.0
+
+
+@njit(cache=True)
+def compensate(dtheta_k, dv_k, aux, Kg, Ka, dt, th, dvc, w_b):
+    """The sample's compensated increments th, dvc (3,) from the raw ones (w_b: scratch)."""
+    for i in range(3):
+        dvc[i] = (dv_k[i] - aux[AUX_BA + i] * dt) * Ka[i]
+        w_b[i] = dtheta_k[i] - aux[AUX_BG + i] * dt
+    for i in range(3):
+        th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
+
+
+@njit(cache=True)
+def gps_innovation(s, C, Kg, th, dt, lever_b, n_imu, fix, tau, v_before, w_b, h_pred, H, z):
+    """The GPS fix ``fix`` (6,) as an innovation z (6,) at the fix time (position back by v
+    tau, velocity by a tau) with its Jacobian H (6, n) (:func:`gps_model`)."""
+    quat_dcm_into(s[6], s[7], s[8], s[9], C)
+    for i in range(3):
+        w_b[i] = th[i] / dt
+    gps_model(s, C, Kg, w_b, lever_b, n_imu, h_pred, H)
+    r_n, r_e = radii_of_curvature(s[0])
+    z[0] = (fix[0] - h_pred[0]) * (r_n + s[2]) + s[3] * tau
+    z[1] = (fix[1] - h_pred[1]) * (r_e + s[2]) * np.cos(s[0]) + s[4] * tau
+    z[2] = -(fix[2] - h_pred[2]) + s[5] * tau
+    for i in range(3):
+        z[3 + i] = fix[3 + i] - h_pred[3 + i] + (s[3 + i] - v_before[i]) / dt * tau
+
+
+@njit(cache=True)
+def baro_innovation(s, aux, reading, tau, n_imu, H, z):
+    """Pressure altitude = h + offset (+ noise), h at the reading time: z[0] and H[0]."""
+    z[0] = reading - (s[2] + s[5] * tau + aux[AUX_BARO])
+    H[0, :] = 0.0
+    H[0, R + 2] = -1.0
+    H[0, n_imu] = 1.0
 
 
 @njit(cache=True)
@@ -76,7 +114,7 @@ def new_filter_state(s0, aux0, model):
         h_pred=np.zeros(6), H=np.zeros((6, n)), z=np.zeros(6), all_states=np.ones(n),
         vertical=vertical, nu=np.zeros(6), work6=np.zeros(6), Kn6=np.zeros((n, 6)),
         L6=np.zeros((6, 6)), work9=np.zeros(9), work10=np.zeros(10), v_before=np.zeros(3),
-        counts=np.zeros(2, np.int64))
+        window=np.zeros(MONITOR_WINDOW_FIXES - 1), counts=np.zeros(4, np.int64))
 
 
 @njit(cache=True)
@@ -87,7 +125,10 @@ def navigate_run(s0, aux0, model, imu, gps, baro, schedule, out):
     ----------
     s0 : (10,) initial nominal state at the first interval's start; aux0 : (19,) initial
         sensor-error and baro-offset estimates (layouts of :mod:`.layout`).
-    model : FilterModel (P0, process noise, n_imu, use_filter, covariance interval, NIS gate).
+    model : FilterModel (P0, process noise, n_imu, use_filter, covariance interval, NIS gates:
+        a GPS update is rejected (not applied) if its NIS exceeds ``nis_gate[0]`` or, once
+        ``MONITOR_WINDOW_FIXES - 1`` updates were applied, if its NIS plus theirs exceeds
+        ``nis_gate[1]``; inf: none is).
     imu : Increments, the raw record. gps, baro : GpsEpochs, BaroEpochs, what reaches the
         filter and at which sample's end.
     schedule : Schedule, the output samples and the coast start's reset (the paper's perfect
@@ -114,17 +155,15 @@ def navigate_block(st, model, imu, gps, baro, schedule, out):
     work9, work10, v_before = st.work9, st.work10, st.v_before
     R_gps = np.diag(gps.r)
     R_baro = np.full((1, 1), baro.r)
+    window = st.window  # NIS of the last applied GPS updates (ring)
+    window_n, window_i = st.counts[2], st.counts[3]
     gi, bi, oi = 0, 0, 0
     n_gps, n_baro, n_out = gps.idx.shape[0], baro.idx.shape[0], schedule.out_idx.shape[0]
     gps_since_output = st.counts[1] != 0
     first = st.counts[0] == 0
     for k in range(imu.dt.shape[0]):
         dt = imu.dt[k]
-        for i in range(3):
-            dvc[i] = (imu.dv[k, i] - aux[AUX_BA + i] * dt) * Ka[i]
-            w_b[i] = imu.dtheta[k, i] - aux[AUX_BG + i] * dt
-        for i in range(3):
-            th[i] = Kg[i, 0] * w_b[0] + Kg[i, 1] * w_b[1] + Kg[i, 2] * w_b[2]
+        compensate(imu.dtheta[k], imu.dv[k], aux, Kg, Ka, dt, th, dvc, w_b)
         if first and k == 0:
             prev[:3] = th
             prev[3:] = dvc
@@ -147,30 +186,16 @@ def navigate_block(st, model, imu, gps, baro, schedule, out):
             while gps_now or baro_now:
                 if gps_now:
                     m = 6
-                    tau = gps.tau[gi]
-                    quat_dcm_into(s[6], s[7], s[8], s[9], C)
-                    for i in range(3):
-                        w_b[i] = th[i] / dt
-                    gps_model(s, C, Kg, w_b, gps.lever_b, n_imu, h_pred, H)
-                    r_n, r_e = radii_of_curvature(s[0])
-                    # innovation at the fix time: position back by v tau, velocity by a tau
-                    z[0] = (gps.z[gi, 0] - h_pred[0]) * (r_n + s[2]) + s[3] * tau
-                    z[1] = (gps.z[gi, 1] - h_pred[1]) * (r_e + s[2]) * np.cos(s[0]) \
-                        + s[4] * tau
-                    z[2] = -(gps.z[gi, 2] - h_pred[2]) + s[5] * tau
-                    for i in range(3):
-                        z[3 + i] = gps.z[gi, 3 + i] - h_pred[3 + i] \
-                            + (s[3 + i] - v_before[i]) / dt * tau
+                    gps_innovation(s, C, Kg, th, dt, gps.lever_b, n_imu, gps.z[gi], gps.tau[gi],
+                                   v_before, w_b, h_pred, H, z)
                     Rm = R_gps
                     mask = all_states
-                    gate = model.nis_gate
+                    gate = model.nis_gate[0]
+                    if window_n == window.shape[0]:  # sum over the window <= model.nis_gate[1]
+                        gate = min(gate, model.nis_gate[1] - window.sum())
                 else:
                     m = 1
-                    # pressure altitude = h + offset (+ noise); h at the reading time
-                    z[0] = baro.z[bi] - (s[2] + s[5] * baro.tau[bi] + aux[AUX_BARO])
-                    H[0, :] = 0.0
-                    H[0, R + 2] = -1.0
-                    H[0, n_imu] = 1.0
+                    baro_innovation(s, aux, baro.z[bi], baro.tau[bi], n_imu, H, z)
                     Rm = R_baro
                     mask = vertical
                     gate = np.inf
@@ -184,6 +209,10 @@ def navigate_block(st, model, imu, gps, baro, schedule, out):
                     for i in range(6):
                         out.innov[gi, i] = np.nan if result == NOT_POSITIVE_DEFINITE else nu[i]
                     out.gps_applied[gi] = ok
+                    if ok and window.shape[0] > 0:
+                        window[window_i] = np.sum(nu * nu)
+                        window_i = (window_i + 1) % window.shape[0]
+                        window_n = min(window_n + 1, window.shape[0])
                     gps_since_output = True
                     gi += 1
                 else:
@@ -203,6 +232,7 @@ def navigate_block(st, model, imu, gps, baro, schedule, out):
             oi += 1
     st.counts[0] += imu.dt.shape[0]
     st.counts[1] = 1 if gps_since_output else 0
+    st.counts[2], st.counts[3] = window_n, window_i
 
 
 @njit(cache=True, parallel=True)

@@ -23,7 +23,7 @@ class FilterModel(NamedTuple):
     n_imu: int  # 15, 21 or 27 IMU error states
     use_filter: bool  # False mechanizes only
     cov_dt: float  # covariance propagation interval, s
-    nis_gate: float  # a GPS update whose NIS exceeds it is rejected (inf: none is)
+    nis_gate: np.ndarray  # (2,) one update's and the window's NIS gates (inf: none rejects)
 
 
 class Increments(NamedTuple):
@@ -112,7 +112,9 @@ class FilterState(NamedTuple):
     work9: np.ndarray
     work10: np.ndarray
     v_before: np.ndarray  # (3,)
-    counts: np.ndarray  # (2,) int64: samples navigated, a GPS fix applied since the last output
+    window: np.ndarray  # (MONITOR_WINDOW_FIXES - 1,) NIS of the last applied GPS updates, a ring
+    counts: np.ndarray  # (4,) int64: samples navigated, a GPS fix applied since the last output,
+    #                     the window's fill and its next slot
 
 
 class KernelInputs(NamedTuple):

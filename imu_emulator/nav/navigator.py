@@ -65,12 +65,18 @@ R_FLOOR_M2 = 1e-6  # (1 mm)^2: keeps S positive definite for a noise-free sensor
 GPS_DOF = 6  # position and velocity of the antenna
 
 
-def nis_gate(false_alarm_probability: float) -> float:
-    """The NIS above which a GPS update is rejected: the chi-square quantile with 6 degrees of
-    freedom exceeded with ``false_alarm_probability`` by a consistent filter."""
+def nis_gate(false_alarm_probability: float) -> np.ndarray:
+    """(2,) the GPS monitor's gates: the NIS of one update against the chi-square quantile
+    with 6 degrees of freedom exceeded with ``false_alarm_probability`` P by a consistent
+    filter, and the NIS summed over the window of N = ``MONITOR_WINDOW_FIXES`` updates (the
+    independent innovations of a consistent filter: chi-square with 6 N degrees of freedom)
+    against its quantile at P / N. The window catches a slow ramp that the filter partly
+    follows before one update's NIS shows it, and adds at most P / N to the false alarms."""
     from scipy.stats import chi2  # (on first use: a run imports scipy.stats while it flies)
 
-    return float(chi2.isf(false_alarm_probability, GPS_DOF))
+    window = _kernels.MONITOR_WINDOW_FIXES
+    return np.array([chi2.isf(false_alarm_probability, GPS_DOF),
+                     chi2.isf(false_alarm_probability / window, GPS_DOF * window)])
 
 
 def initial_covariance(config: FilterConfig, sigmas: ImuErrorSigmas,
@@ -188,7 +194,7 @@ class _Packed:
     baro_r: float
     cov_dt: float
     out_idx: np.ndarray
-    nis_gate: float
+    nis_gate: np.ndarray
     reset_idx: int
     reset_state: np.ndarray
 
@@ -351,15 +357,21 @@ def batch_kernel_inputs(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMea
 
 def navigate_batch(imu: ImuSamples, gps: list[GpsFixes], baro: list[BaroMeasurements],
                    init: list[NavState], config: NavConfig, sigmas: ImuErrorSigmas, *,
-                   use_filter: bool = True, truth: Truth | None = None) -> list[NavSolution]:
+                   use_filter: bool = True, truth: Truth | None = None,
+                   coast: tuple[int, np.ndarray] | None = None) -> list[NavSolution]:
     """Navigate a batch of realizations over one flight, in parallel (numba ``prange``).
 
     ``imu`` holds (runs, n, 3) increments; ``gps``, ``baro`` and ``init`` one entry per run
     (a single entry is shared by every run). GPS and baro epochs must be the same in every
-    run (their values may differ). ``truth`` as :func:`navigate`. Returns one NavSolution per
+    run (their values may differ). ``truth`` as :func:`navigate`, or ``coast`` the coast
+    start's (sample, state) of :func:`coast_reset` given instead. Returns one NavSolution per
     run.
     """
+    if coast is not None:
+        config = dataclasses.replace(config, coast_start="filter")
     pk, gps, args = _batch_inputs(imu, gps, baro, init, config, sigmas, use_filter, truth)
+    if coast is not None:
+        args = args._replace(schedule=Schedule(args.schedule.out_idx, *coast))
     runs = imu.dtheta_b.shape[0]
     out = _outputs(pk, runs, int(pk.gps_keep.sum()))
     # single runs call the per-run kernel: no thread pool, and one kernel less to compile
