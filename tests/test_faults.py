@@ -26,6 +26,7 @@ from mcap.records import Footer
 from mcap.stream_reader import StreamReader
 
 from imu_emulator import scenario as scenario_io
+from imu_emulator.flight.session import STREAM_S
 from imu_emulator.record import PartialLogError, epoch_ns, load
 from imu_emulator.record.container import scan
 
@@ -199,8 +200,11 @@ def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
     assert_closed_partial(out, reason)
     assert_good_log_untouched(out, good)
     log = load(out / "hold.partial.mcap")
-    if when is signal_early:  # stopped at the flight's first guidance update
-        assert log.truth_state.time_s.tolist() == [0.0]
+    if when is signal_early:
+        # the flying child gets the signal within the parent's poll (POLL_S of wall time,
+        # up to a few simulated seconds at 500x real time): it stops inside the first part
+        time_s = log.truth_state.time_s
+        assert len(time_s) >= 1 and time_s[0] == 0.0 and time_s[-1] < STREAM_S
     if when is signal_mid_flight:
         assert 0.0 < log.truth_state.time_s[-1] < 270.0
         assert not any(e.message == "hold_exit" for e in log.events)
