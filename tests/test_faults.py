@@ -95,14 +95,6 @@ def wait_until(proc: subprocess.Popen, ready, what: str, timeout_s: float = 120.
         time.sleep(POLL_S)
 
 
-def has_topic(path: Path, topic: str) -> bool:
-    try:
-        found = scan(path.read_bytes())
-    except (OSError, ValueError):
-        return False
-    return any(c.channel.topic == topic and c.pieces for c in found.channels.values())
-
-
 def strict_json(path: Path) -> dict:
     def refuse(name: str) -> None:
         raise ValueError(f"{path}: non-finite {name}")
@@ -179,9 +171,19 @@ def signal_mid_flight(proc: subprocess.Popen, out: Path) -> None:
     wait_until(proc, lambda: truth_end_s(out / "hold.partial.mcap") is not None, "truth")
 
 
+def flying_children(proc: subprocess.Popen) -> list[str]:
+    """The run's child processes: the flight flies in one while the run logs."""
+    try:
+        return Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    except OSError:
+        return []
+
+
 def signal_after_flight(proc: subprocess.Popen, out: Path) -> None:
-    """Once the IMU is logged: the last navigation and its channels are being written."""
-    wait_until(proc, lambda: has_topic(out / "hold.partial.mcap", "/imu"), "/imu")
+    """Once the flying process has exited: the flight is over, its last part, the IMU, the
+    navigation and their channels are being logged (about a second of work for SLOW_NAV)."""
+    wait_until(proc, lambda: bool(flying_children(proc)), "the flying process")
+    wait_until(proc, lambda: not flying_children(proc), "the flight's end")
 
 
 @pytest.mark.parametrize("signum, status, reason", [
@@ -208,9 +210,8 @@ def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
     if when is signal_mid_flight:
         assert 0.0 < log.truth_state.time_s[-1] < 270.0
         assert not any(e.message == "hold_exit" for e in log.events)
-    if when is signal_after_flight:
-        assert log.truth_state.time_s[-1] == pytest.approx(990.2, abs=0.2)  # four cycles
-        assert len(log.imu) > 0 and len(log.nav) == 0
+    if when is signal_after_flight:  # the whole flight is in the log, four cycles
+        assert log.truth_state.time_s[-1] == pytest.approx(990.2, abs=0.2)
 
 
 def test_sigkill_mid_flight_leaves_the_flight_so_far_for_info_and_the_stock_reader(out, good):
