@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from imu_emulator.run import run_scenario
+    from imu_emulator.run_command import run_scenario
 
     return run_scenario(args.scenario, overrides=args.set, out_dir=args.out,
                         progress=not args.quiet, rerun=args.rerun)

@@ -1,6 +1,6 @@
 """The flight in a process of its own, so the run's other stages work while JSBSim flies.
 
-:func:`fly_rows_in_child` forks; the child flies (:func:`~imu_emulator.flight.session.fly_rows`:
+:class:`FlyingProcess` forks; the child flies (:func:`~imu_emulator.flight.session.fly_rows`:
 no numba there) and sends each part of recorded rows, with its events, over a pipe; the parent
 hands them to the same ``stream`` callback the in-process flight calls, then gets the
 :class:`~imu_emulator.flight.session.Flown`. The parent's log, truth assembly and later
@@ -25,6 +25,7 @@ import queue
 import signal
 import sys
 import threading
+import time
 import traceback
 from collections.abc import Callable
 from multiprocessing.connection import Connection, Pipe
@@ -53,23 +54,59 @@ def concurrent() -> bool:
     return sys.platform == "linux" and len(os.sched_getaffinity(0)) > 1
 
 
-def fly_rows_in_child(scenario: Scenario, progress: bool, stream: Stream,
-                      meanwhile: Callable[[], None] | None = None) -> Flown:
-    """:func:`fly_with_bar` in a forked child, ``stream`` called here with each part;
-    ``meanwhile`` called here once while the child flies, after the first part (work the
-    later stages need)."""
-    reader, writer = Pipe(duplex=False)
-    parent = os.getpid()
-    pid = os.fork()
-    if pid == 0:  # the child: never returns
-        reader.close()
-        _fly_and_exit(scenario, progress, writer, parent)
-    writer.close()
-    try:
-        return _receive(reader, pid, stream, meanwhile)
-    finally:
-        reader.close()
-        os.waitpid(pid, 0)
+class FlyingProcess:
+    """The flight flying in a forked child from the moment this is made; :meth:`hand_on`
+    takes its parts in here. A ``with`` block (or :meth:`close`) ends the child if the parent
+    leaves before the flight has been handed over (the flight goes no further).
+
+    Made as early as the run can (``imu-emulator run`` forks once the scenario is valid and
+    the output name locked, before this process imports the later stages), so JSBSim's first
+    step does not wait on imports the flight does not need. A thread of this process takes the
+    parts in as they come from the start, so the child never waits on this one.
+    """
+
+    def __init__(self, scenario: Scenario, progress: bool) -> None:
+        reader, writer = Pipe(duplex=False)
+        parent = os.getpid()
+        self.started_s = time.monotonic()  # (the run's timeline)
+        self.pid = os.fork()
+        if self.pid == 0:  # the child: never returns
+            reader.close()
+            _fly_and_exit(scenario, progress, writer, parent)
+        writer.close()
+        self._reader = reader
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._receiver = threading.Thread(target=_take_in, args=(reader, self.pid, self._inbox),
+                                          daemon=True, name="flight-rows")
+        self._receiver.start()
+        self._waited = False
+
+    def hand_on(self, stream: Stream, meanwhile: Callable[[], None] | None = None) -> Flown:
+        """``stream`` called here with each part, in order, until the child's Flown (or its
+        exception, raised here); ``meanwhile`` called once after the first part (work the later
+        stages need)."""
+        try:
+            return _hand_on(self._inbox, self.pid, stream, meanwhile)
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Wait for the child, killed first if it is still flying (the parent leaves early: a
+        failed write, an exception here)."""
+        if self._waited:
+            return
+        if self._receiver.is_alive():  # its pipe end closes: the receiver ends
+            os.kill(self.pid, signal.SIGKILL)
+        self._receiver.join()
+        self._reader.close()
+        os.waitpid(self.pid, 0)
+        self._waited = True
+
+    def __enter__(self) -> FlyingProcess:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def _fly_and_exit(scenario: Scenario, progress: bool, writer: Connection, parent: int) -> None:
@@ -91,20 +128,6 @@ def _fly_and_exit(scenario: Scenario, progress: bool, writer: Connection, parent
     finally:
         sys.stderr.flush()
         os._exit(status)
-
-
-def _receive(reader: Connection, pid: int, stream: Stream,
-             meanwhile: Callable[[], None] | None) -> Flown:
-    inbox: queue.SimpleQueue = queue.SimpleQueue()
-    receiver = threading.Thread(target=_take_in, args=(reader, pid, inbox), daemon=True,
-                                name="flight-rows")
-    receiver.start()
-    try:
-        return _hand_on(inbox, pid, stream, meanwhile)
-    finally:
-        if receiver.is_alive():  # the parent leaves early: the flight goes no further
-            os.kill(pid, signal.SIGKILL)  # (its pipe end closes: the receiver ends)
-        receiver.join()
 
 
 def _take_in(reader: Connection, pid: int, inbox: queue.SimpleQueue) -> None:

@@ -10,9 +10,10 @@ Ctrl-C or SIGTERM at any point leaves a valid, closed MCAP holding all that was 
 with an ``error:<reason>`` event; a non-finite value in any stage's output is such a fault
 (``error:diverged``): it is not written and ends the run. A failed write leaves the log
 unfinished (:class:`~imu_emulator.errors.LogWriteError`). ``imu-emulator run``
-(:func:`run_scenario`) writes it all under the partial names of :mod:`.run_files` and replaces
-the previous ``<name>.mcap`` and ``<name>.summary.json`` (blocks ``flight``, ``nav``,
-``integrity``, ``timing``) only when the run ends without an error.
+(:func:`imu_emulator.run_command.run_scenario`) writes it all under the partial names of
+:mod:`.run_files` and replaces the previous ``<name>.mcap`` and ``<name>.summary.json``
+(blocks ``flight``, ``nav``, ``integrity``, ``timing``) only when the run ends without an
+error.
 """
 
 import importlib
@@ -34,8 +35,8 @@ from imu_emulator.flight.flown import Flight
 from imu_emulator.flight.session import Flown, RowPart, TruthAssembly
 from imu_emulator.flight.summary import flight_summary
 from imu_emulator.flight.truth import FlightEvent
+from imu_emulator.flying_process import FlyingProcess, fly_with_bar
 from imu_emulator.flying_process import concurrent as has_second_core
-from imu_emulator.flying_process import fly_rows_in_child, fly_with_bar
 from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds
 from imu_emulator.imu import ImuModel, ImuSamples
 from imu_emulator.imu.increments import IncrementStream
@@ -83,9 +84,9 @@ class _Clock:
     each stage started and ended relative to the first JSBSim step (``time.monotonic()``, one
     clock for the flying process and this one)."""
 
-    def __init__(self, timing: dict) -> None:
+    def __init__(self, timing: dict, start: float | None = None) -> None:
         self.timing = timing
-        self.start = time.monotonic()
+        self.start = time.monotonic() if start is None else start
         self.spans: dict[str, list[float]] = {"run": [self.start, self.start]}
         self.first_step_s = math.nan
 
@@ -118,12 +119,14 @@ class _Clock:
 
 
 def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
-            concurrent: bool | None = None) -> RunResult:
+            concurrent: bool | None = None, flying: FlyingProcess | None = None) -> RunResult:
     """Run every stage of a validated scenario, writing the log as they go.
 
     The flight runs in a process of its own (:mod:`imu_emulator.flying_process`) when
     ``concurrent`` (default: when a second core is there), so the truth assembly and the log
     work beside JSBSim; in this process otherwise. Both give the same log byte for byte.
+    ``flying``: that process, started already by the caller (the flight of ``s``; this run
+    takes it over and ends it).
 
     Ctrl-C (or a :class:`~imu_emulator.stopping.Stopped` signal) at any stage ends the run with
     ``result.error`` ``"interrupted"`` (``"terminated"``) and a closed log ending in that
@@ -131,9 +134,10 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
     why, and the log left unfinished. Every stage value computed before is kept.
     """
     result = RunResult(s, mcap_path)
-    clock = _Clock(result.timing)
-    concurrent = has_second_core() if concurrent is None else concurrent
-    t = clock.start
+    if flying is None and (has_second_core() if concurrent is None else concurrent):
+        flying = FlyingProcess(s, progress)
+    clock = _Clock(result.timing, None if flying is None else flying.started_s)
+    t = time.monotonic()
     try:
         with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,
                        epoch_utc=s.epoch_utc, versions=package_versions(),
@@ -142,7 +146,7 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
                        fix_hz=s.record.fix_hz) as log:
             try:
                 with np.errstate(over="ignore", invalid="ignore"):  # non-finite: diverged
-                    _run_stages(s, log, result, clock, progress, concurrent)
+                    _run_stages(s, log, result, clock, progress, flying)
             except KeyboardInterrupt as exc:
                 if result.error is None:
                     log.write_error(stopping.reason_of(exc))
@@ -152,6 +156,9 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
         result.error, result.write_failure = "write_failed", str(exc)
     except KeyboardInterrupt as exc:  # while the log opened or closed (it is closed)
         result.error = result.error or stopping.reason_of(exc)
+    finally:
+        if flying is not None:  # it ends with the run, however the run ends
+            flying.close()
     clock.lap("record_s", t, "close")  # closing finishes the chunks compressed in the background
     result.timing["wall_s"] = time.monotonic() - clock.start
     result.timeline = clock.timeline()
@@ -176,7 +183,7 @@ def _diverged(log: LogWriter, result: RunResult, time_s: float | None) -> bool:
 
 
 def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
-                progress: bool, concurrent: bool) -> None:
+                progress: bool, flying: FlyingProcess | None) -> None:
     flown_events: list[FlightEvent] = []
     assembly = TruthAssembly(1.0 / s.flight.rate_hz, s.epoch_utc)
     model = ImuModel.from_config(s.imu)
@@ -205,13 +212,13 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
         clock.lap("record_s", start, "truth_log")
 
     t = time.monotonic()
-    if concurrent:
-        flown = fly_rows_in_child(s, progress, record, meanwhile=_import_later_stages)
+    if flying is not None:
+        flown = flying.hand_on(record, meanwhile=_import_later_stages)
     else:
         flown = fly_with_bar(s, progress, record)
-    clock.flight(flown, since=t)
+    clock.flight(flown, since=t if flying is None else flying.started_s)
     t = clock.lap("jsbsim_s", t)
-    if not concurrent:  # logged, measured, navigated while flying, in turn with JSBSim
+    if flying is None:  # logged, measured, navigated while flying, in turn with JSBSim
         result.timing["jsbsim_s"] -= sum(result.timing.get(key, 0.0)
                                          for key in ("record_s", "imu_s", "nav_s"))
     result.flight = flight = Flight(truth=assembly.truth(), events=flown.events,
@@ -394,29 +401,9 @@ def save_recording(result: RunResult, rrd_path: str | Path) -> Path:
                     hal_m=result.scenario.containment.hal_m)
 
 
-def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: bool,
-                 rerun: str | None = None) -> int:
-    """``imu-emulator run``: validate, take the output name's lock, run, write the summary,
-    print the table; with ``rerun`` write the Rerun recording of the log. A run that ends
-    without an error replaces the previous log and summary; any other leaves them as they
-    were and its own under the partial names (:mod:`.run_files`). Returns the exit status:
-    0, 1 for a fault or a failed write, 128 + the signal for a stop (130, 143)."""
-    s = scenario_io.load(path, overrides)
-    files = RunFiles(Path(out_dir), s.name)
-    files.out.mkdir(parents=True, exist_ok=True)
-    with files.locked(), stopping.signals_stop_run():
-        result = execute(s, files.partial_log, progress=progress)
-        status = _finish(result, files, rerun)
-        late = stopping.received()
-        if late is not None and result.error is None:  # after the last stage: all is written
-            print(f"imu-emulator: {late.reason} after the run had ended; its files are complete",
-                  file=sys.stderr)
-            return late.exit_status
-        return status
-
-
-def _finish(result: RunResult, files: RunFiles, rerun: str | None) -> int:
-    """Summary, replacement of the previous files on success, table, messages; the status."""
+def finish(result: RunResult, files: RunFiles, rerun: str | None) -> int:
+    """``imu-emulator run`` after the stages (:mod:`imu_emulator.run_command`): the summary,
+    the previous files replaced on success, the table, the messages; the exit status."""
     if result.error is None:
         result.mcap_path = files.log  # the name the summary gives, once published
     doc = summary(result)

@@ -60,7 +60,7 @@ def integrity_thesis(out: Path) -> str:
     the 27-state run's HPL/HPE figure as ``docs/integrity_27states.png``."""
     from analysis.integrity import SERIES_NAME
     from analysis.report import write_report
-    from imu_emulator.run import run_scenario
+    from imu_emulator.run_command import run_scenario
 
     rows = ["| filter (belief) | HPE at outage end | max HPL in coast | MI / HMI epochs in coast "
             "| coast availability (HPL <= HAL) |", "|---|---:|---:|---:|---:|"]

@@ -161,11 +161,6 @@ def assert_closed_partial(out: Path, reason: str) -> None:
 
 # ----------------------------------------------------------------------------- signals
 
-def signal_early(proc: subprocess.Popen, out: Path) -> None:
-    """As soon as the run's log exists: JSBSim is loading and trimming."""
-    wait_until(proc, (out / "hold.partial.mcap").exists, "partial log")
-
-
 def signal_mid_flight(proc: subprocess.Popen, out: Path) -> None:
     """Once the first part of the flight is on disk."""
     wait_until(proc, lambda: truth_end_s(out / "hold.partial.mcap") is not None, "truth")
@@ -177,6 +172,12 @@ def flying_children(proc: subprocess.Popen) -> list[str]:
         return Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
     except OSError:
         return []
+
+
+def signal_early(proc: subprocess.Popen, out: Path) -> None:
+    """As soon as the flying process exists: JSBSim is loading and trimming, and the run is
+    importing its later stages (its log may not be open yet)."""
+    wait_until(proc, lambda: bool(flying_children(proc)), "the flying process")
 
 
 def signal_after_flight(proc: subprocess.Popen, out: Path) -> None:
@@ -204,7 +205,8 @@ def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
     log = load(out / "hold.partial.mcap")
     if when is signal_early:
         # the flying child gets the signal within the parent's poll (POLL_S of wall time,
-        # up to a few simulated seconds at 500x real time): it stops inside the first part
+        # up to a few simulated seconds at 500x real time): it stops inside the first part,
+        # which the run logs once its log is open
         time_s = log.truth_state.time_s
         assert len(time_s) >= 1 and time_s[0] == 0.0 and time_s[-1] < STREAM_S
     if when is signal_mid_flight:

@@ -11,7 +11,7 @@ import rerun as rr
 
 from imu_emulator import playback
 from imu_emulator.record.reader import load
-from imu_emulator.run import run_scenario
+from imu_emulator.run_command import run_scenario
 from imu_emulator.units import DEG_TO_RAD
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"

@@ -1,0 +1,41 @@
+"""``imu-emulator run``: validate the scenario, lock its output name, start the flight, then
+the stages (:mod:`imu_emulator.run`), imported while the aircraft flies.
+
+This module imports only what starting the flight needs (the scenario, the output files, the
+flying process), so on a machine with a second core JSBSim's first step does not wait on the
+imports of the log writer, the IMU and navigation stages. A run that ends without an error
+replaces the previous log and summary; any other leaves them as they were and its own under the
+partial names (:mod:`.run_files`).
+"""
+
+import sys
+from contextlib import nullcontext
+from pathlib import Path
+
+from imu_emulator import scenario as scenario_io
+from imu_emulator import stopping
+from imu_emulator.flying_process import FlyingProcess, concurrent
+from imu_emulator.run_files import RunFiles
+
+
+def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: bool,
+                 rerun: str | None = None) -> int:
+    """Validate, take the output name's lock, run, write the summary, print the table; with
+    ``rerun`` write the Rerun recording of the log. Returns the exit status: 0, 1 for a fault
+    or a failed write, 128 + the signal for a stop (130, 143)."""
+    s = scenario_io.load(path, overrides)
+    files = RunFiles(Path(out_dir), s.name)
+    files.out.mkdir(parents=True, exist_ok=True)
+    with files.locked(), stopping.signals_stop_run():
+        with FlyingProcess(s, progress) if concurrent() else nullcontext() as flying:
+            from imu_emulator import run  # the stages, imported while the aircraft flies
+
+            result = run.execute(s, files.partial_log, progress=progress, flying=flying,
+                                 concurrent=flying is not None)
+        status = run.finish(result, files, rerun)
+        late = stopping.received()
+        if late is not None and result.error is None:  # after the last stage: all is written
+            print(f"imu-emulator: {late.reason} after the run had ended; its files are complete",
+                  file=sys.stderr)
+            return late.exit_status
+        return status
