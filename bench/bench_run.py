@@ -51,12 +51,15 @@ def main() -> None:
     print(f"load average before:    {load_average()}")
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
-        run_s, bare_s = [], []
+        run_s, bare_s, bare_cpu_s, flight_cpu_s = [], [], [], []
         for _ in range(args.repeat):
             run_s.append(time_run(out))
             doc = json.loads((out / "default.summary.json").read_text())
+            flight_cpu_s.append(doc["timing"].get("flight_cpu_s", float("nan")))
             steps = round(doc["flight"]["sim_time_s"] * sc.flight.rate_hz) + 1
-            bare_s.append(bare(sc, steps)[0])
+            wall, cpu = bare(sc, steps)
+            bare_s.append(wall)
+            bare_cpu_s.append(cpu)
         size_mb = (out / "default.mcap").stat().st_size / 1e6
         paths: dict[bool, list[float]] = {True: [], False: []}
         for _ in range(args.repeat if args.paths else 0):
@@ -81,6 +84,10 @@ def main() -> None:
     print(f"  after the last JSBSim step: {tail:.2f} s; truth logged while flying: "
           f"{timeline['truth_log'][1] - timeline['truth_log'][0]:.2f} s span")
     print(f"  bare fdm.run() loop:  {best_bare:6.2f} s wall for {steps} steps")
+    print(f"  CPU: flying process {min(flight_cpu_s):.2f} s (load, plan, trim, steps, guidance, "
+          f"truth reads), bare loop {min(bare_cpu_s):.2f} s: "
+          f"{min(flight_cpu_s) / min(bare_cpu_s):.2f} (best of each); the jsbsim span beyond "
+          f"the flying CPU is time it waited for a core")
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
     if args.paths:
         piped, serial = min(paths[True]), min(paths[False])

@@ -20,6 +20,7 @@ parent leaves early (a failed write) the child is killed.
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import queue
 import signal
@@ -79,7 +80,7 @@ class FlyingProcess:
         self._receiver = threading.Thread(target=_take_in, args=(reader, self.pid, self._inbox),
                                           daemon=True, name="flight-rows")
         self._receiver.start()
-        self._waited = False
+        self.cpu_s = math.nan  # the child's CPU seconds (user + system), once it has ended
 
     def hand_on(self, stream: Stream, meanwhile: Callable[[], None] | None = None) -> Flown:
         """``stream`` called here with each part, in order, until the child's Flown (or its
@@ -93,14 +94,14 @@ class FlyingProcess:
     def close(self) -> None:
         """Wait for the child, killed first if it is still flying (the parent leaves early: a
         failed write, an exception here)."""
-        if self._waited:
+        if not math.isnan(self.cpu_s):
             return
         if self._receiver.is_alive():  # its pipe end closes: the receiver ends
             os.kill(self.pid, signal.SIGKILL)
         self._receiver.join()
         self._reader.close()
-        os.waitpid(self.pid, 0)
-        self._waited = True
+        usage = os.wait4(self.pid, 0)[2]
+        self.cpu_s = usage.ru_utime + usage.ru_stime
 
     def __enter__(self) -> FlyingProcess:
         return self

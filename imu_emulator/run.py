@@ -159,6 +159,7 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
     finally:
         if flying is not None:  # it ends with the run, however the run ends
             flying.close()
+            result.timing["flight_cpu_s"] = flying.cpu_s
     clock.lap("record_s", t, "close")  # closing finishes the chunks compressed in the background
     result.timing["wall_s"] = time.monotonic() - clock.start
     result.timeline = clock.timeline()

@@ -82,6 +82,13 @@ def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
         assert line["run"][1] == pytest.approx(line["close"][1], abs=0.05)
         assert result.timing["wall_s"] == pytest.approx(line["run"][1] - line["run"][0],
                                                         abs=0.01)
+        # the flying process's CPU time, measured by the kernel (wait4): one thread, so no
+        # more than its life from the fork to a little after the last step
+        if concurrent:
+            cpu_s = result.timing["flight_cpu_s"]
+            assert 0.0 < cpu_s <= line["jsbsim"][1] - line["prepare"][0] + 0.5
+        else:
+            assert "flight_cpu_s" not in result.timing
 
 
 def test_the_flying_side_starts_no_numba(tmp_path):
