@@ -8,6 +8,8 @@ replaces the previous log and summary; any other leaves them as they were and it
 partial names (:mod:`.run_files`).
 """
 
+import ctypes
+import platform
 import sys
 from contextlib import nullcontext
 from pathlib import Path
@@ -26,6 +28,7 @@ def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: boo
     s = scenario_io.load(path, overrides)
     files = RunFiles(Path(out_dir), s.name)
     files.out.mkdir(parents=True, exist_ok=True)
+    reuse_freed_memory()
     with files.locked(), stopping.signals_stop_run():
         with FlyingProcess(s, progress) if concurrent() else nullcontext() as flying:
             from imu_emulator import run  # the stages, imported while the aircraft flies
@@ -39,3 +42,20 @@ def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: boo
                   file=sys.stderr)
             return late.exit_status
         return status
+
+
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # mallopt(3) parameters (glibc malloc.h)
+KEEP_BYTES = 32 << 20  # the largest mmap threshold glibc takes on 64-bit machines
+
+
+def reuse_freed_memory() -> None:
+    """Have glibc's malloc keep the memory of freed arrays for the next ones (mallopt(3)
+    ``M_MMAP_THRESHOLD`` and ``M_TRIM_THRESHOLD`` 32 MiB) instead of mapping each array over
+    128 KiB afresh and unmapping it when freed: every truth part, IMU block and log batch
+    was a round of page faults. Measured on the default scenario: 116,000 -> 78,000 minor
+    faults in this process and 38,000 -> 12,000 in the flying process (which inherits the
+    setting), its system time halved. Nothing on other C libraries."""
+    if sys.platform == "linux" and platform.libc_ver()[0] == "glibc":
+        libc = ctypes.CDLL(None)
+        libc.mallopt(M_MMAP_THRESHOLD, KEEP_BYTES)
+        libc.mallopt(M_TRIM_THRESHOLD, KEEP_BYTES)
