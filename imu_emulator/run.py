@@ -21,7 +21,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +41,7 @@ from imu_emulator.gps import GpsFixes, first_outage_rows, known_outage_bounds
 from imu_emulator.imu import ImuModel, ImuSamples
 from imu_emulator.imu.increments import IncrementStream
 from imu_emulator.imu.measurement import MeasurementStream
+from imu_emulator.imu.samples import joined
 from imu_emulator.nav.imu_errors import NAVIGATION_GRADE_FLOOR, ImuErrorSigmas
 from imu_emulator.nav.integrity import (
     IntegrityEpochs,
@@ -191,6 +192,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     ideal, imu_stream = IncrementStream(s.imu.rate_hz), MeasurementStream(
         model, stage_seed(s.seed, "imu"))
     imu_parts: list[ImuSamples] = []
+    imu_finite = True
     beside = NavBeside(s, assumed_sigmas(s))
 
     def record(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
@@ -204,7 +206,15 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
             block = None if increments is None else imu_stream.add(increments)
             if block is not None:
                 imu_parts.append(block)
-            t_nav = clock.lap("imu_s", t_imu, "imu")
+            t_log = clock.lap("imu_s", t_imu, "imu")
+            # logged as measured, up to the first block with a non-finite sample (a diverged
+            # IMU, which the whole record's check below turns into the run's end)
+            nonlocal imu_finite
+            imu_finite = imu_finite and (block is None or _first_non_finite_s(
+                block.time_s, [block.dtheta_b, block.dv_b]) is None)
+            if block is not None and imu_finite:
+                log.write_imu(block, model, more=True)
+            t_nav = clock.lap("record_s", t_log, "imu_log")
             beside.add(part, block, tuple(flown_events))  # GPS, baro, the part before's nav
             start = clock.lap("nav_s", t_nav, "nav_beside")
         # one time-ordered /events batch per part: the flight's events (the last part's end
@@ -225,15 +235,15 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     result.flight = flight = Flight(truth=assembly.truth(), events=flown.events,
                                     hold=flown.hold, error=flown.error, path=flown.path,
                                     vertical=flown.vertical)
+    log.end_imu(model)  # the last samples short of a whole message
+    t = clock.lap("record_s", t, "imu_log")
     if flight.error is not None:
         result.error = flight.error
         return
-    result.imu = imu = _joined(imu_parts)
+    result.imu = imu = joined(imu_parts)
     stopping.check()
     if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
         return
-    log.write_imu(imu, model)
-    t = clock.lap("record_s", t, "imu_log")
 
     # the last part's navigation (the rest was done beside the flight)
     gps, _, nav = beside.finish(flight.truth, imu, flight.events)
@@ -269,12 +279,6 @@ def _import_later_stages() -> None:
     scipy.stats (the GPS gate's and the protection levels' quantiles), 0.3 s of start-up on a
     quiet machine, 2 s at load average 6 (measured, ``python -X importtime``)."""
     importlib.import_module("scipy.stats")
-
-
-def _joined(parts: list[ImuSamples]) -> ImuSamples:
-    """Consecutive IMU blocks as one record."""
-    return ImuSamples(*(np.concatenate([getattr(p, f.name) for p in parts])
-                        for f in fields(ImuSamples)))
 
 
 def assumed_sigmas(s: Scenario) -> ImuErrorSigmas:

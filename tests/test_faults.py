@@ -246,6 +246,9 @@ def test_sigkill_mid_flight_leaves_the_flight_so_far_for_info_and_the_stock_read
     assert error is not None and not footer
     assert time_s(max(times["/truth/state"])) >= seen[-1]
     assert times["/events"]  # the flight's events so far: fix_crossing, hold_entry ...
+    # the IMU measured on the parts before: logged with them, up to at most one part behind
+    imu_end_s = time_s(max(times["/imu"]))
+    assert seen[0] <= imu_end_s <= time_s(max(times["/truth/state"]))
     assert not (out / "hold.partial.summary.json").exists()
     with open(out / "hold.lock", "rb") as lock:  # the killed holder's lock is gone with it
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -293,7 +296,8 @@ def chunk_offset(path: Path, topic: str) -> int:
 def test_a_full_disk_ends_with_one_line_and_a_log_that_never_looks_finished(out, good, point):
     size = (good / "hold.mcap").stat().st_size
     limit = {"start": 2048,  # inside the schemas: the log cannot even start
-             "mid_flight": chunk_offset(good / "hold.mcap", "/imu") // 2,
+             # half way to the first channel written after the flight
+             "mid_flight": chunk_offset(good / "hold.mcap", "/nav/state") // 2,
              "footer": size - 64}[point]  # every chunk fits, the summary does not
     code, stdout, stderr = finish(start(out, SHORT, fsize_bytes=limit))
     assert code == 1

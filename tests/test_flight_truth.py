@@ -224,7 +224,7 @@ def test_truth_parts_streamed_while_flying_join_to_the_whole_tables_truth():
             parts.add(rows.next(last=False))
     recorder.finish()
     parts.add(rows.next(last=True))
-    assert len(parts.parts) > 10
+    assert parts.count > 10
     fast, slow = recorder.tables()
     whole = assemble_truth(fast, slow, dt, sc.epoch_utc)
     joined = parts.truth()

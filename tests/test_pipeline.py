@@ -30,7 +30,7 @@ from imu_emulator.seeds import stage_rng
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
 SHORT = ["hold.cycles=1", "approach.minutes_to_fix=0.5", 'name="short"']
-POST_FLIGHT = ("imu_log", "nav", "nav_log", "close")
+POST_FLIGHT = ("nav", "nav_log", "close")
 # every random term and both residuals on: the quantizer's LSB and float32 words
 ALL_TERMS = ["imu.gyro.quantization_rad=1e-7", "imu.accel.quantization_mps=1e-5",
              "imu.gyro.rate_random_walk_deg_h_rh=[0.5,0.4,0.3]",
@@ -79,6 +79,8 @@ def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
         assert line["truth_log"][0] < line["imu"][0] and flight_end <= line["imu"][1]
         if not concurrent:
             assert line["imu"][0] < flight_end
+        # /imu is logged block by block as measured, its last samples after the last step
+        assert line["imu"][0] <= line["imu_log"][0] < flight_end <= line["imu_log"][1]
         assert line["run"][1] == pytest.approx(line["close"][1], abs=0.05)
         assert result.timing["wall_s"] == pytest.approx(line["run"][1] - line["run"][0],
                                                         abs=0.01)

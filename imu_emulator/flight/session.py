@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import jsbsim
 import numpy as np
@@ -29,7 +29,6 @@ from imu_emulator.flight.fdm import (
     InitialState,
     TruthRecorder,
     assemble_truth,
-    join_truth,
     open_fdm,
     property_nodes,
     trim_and_engage,
@@ -53,6 +52,7 @@ SPEED_FAULT_FRACTION = 0.35  # |KCAS - command| above this fraction of the comma
 SPEED_FAULT_FILTER_S = 5.0  # KCAS is low-passed first: gusts move the indicated airspeed
 BANK_FAULT_RAD = 60.0 * DEG_TO_RAD
 PITCH_FAULT_RAD = 30.0 * DEG_TO_RAD
+TRUTH_COLUMNS = tuple(f.name for f in fields(Truth) if f.name not in ("dt_s", "epoch_utc"))
 STREAM_S = 30.0
 """Simulated seconds between the truth parts :func:`fly` hands over: a fixed simulated time,
 so the log's chunks, and so its bytes, do not depend on the machine's speed; JSBSim flies
@@ -224,27 +224,44 @@ class _RowParts:
 class TruthAssembly:
     """Truth parts assembled from consecutive :class:`RowPart`: quaternion signs continue from
     the previous part, so the parts joined are the Truth :func:`assemble_truth` gives for the
-    whole table, bit for bit."""
+    whole table, bit for bit. Each part is copied as it comes into columns that double when
+    full, so :meth:`truth` needs no copy of the whole flight once it has ended."""
 
     def __init__(self, dt_s: float, epoch_utc: str) -> None:
         self._dt_s, self._epoch_utc = dt_s, epoch_utc
-        self.parts: list[Truth] = []
+        self._columns: dict[str, np.ndarray] = {}
+        self._last: Truth | None = None
+        self.rows = 0  # rows assembled
+        self.count = 0  # parts assembled
 
     def add(self, rows: RowPart | None) -> Truth | None:
         if rows is None:
             return None
         part = assemble_truth(rows.fast, rows.slow, self._dt_s, self._epoch_utc,
                               first_row=rows.first_row)
-        if self.parts:
-            previous = self.parts[-1]
-            for q, q_previous in ((part.q_nb, previous.q_nb), (part.q_ib, previous.q_ib)):
+        if self._last is not None:
+            for q, q_previous in ((part.q_nb, self._last.q_nb), (part.q_ib, self._last.q_ib)):
                 if float(q[0] @ q_previous[-1]) < 0.0:
                     q *= -1.0
-        self.parts.append(part)
+        self._append(part)
+        self._last, self.count = part, self.count + 1
         return part
 
+    def _append(self, part: Truth) -> None:
+        end = self.rows + len(part)
+        for name in TRUTH_COLUMNS:
+            value, column = getattr(part, name), self._columns.get(name)
+            if column is None or column.shape[0] < end:
+                grown = np.empty((max(end, 2 * self.rows), *value.shape[1:]))
+                if column is not None:
+                    grown[:self.rows] = column[:self.rows]
+                self._columns[name] = column = grown
+            column[self.rows:end] = value
+        self.rows = end
+
     def truth(self) -> Truth:
-        return join_truth(self.parts)
+        return Truth(**{name: column[:self.rows] for name, column in self._columns.items()},
+                     dt_s=self._dt_s, epoch_utc=self._epoch_utc)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """What a strapdown IMU outputs: integrated increments over each sample interval."""
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -43,3 +44,14 @@ class ImuSamples:
 
     def __len__(self) -> int:
         return self.time_s.shape[0]
+
+    def rows(self, start: int, stop: int | None = None) -> "ImuSamples":
+        """Samples ``start .. stop - 1`` of an unbatched record."""
+        return ImuSamples(self.time_s[start:stop], self.dt_s[start:stop],
+                          self.dtheta_b[start:stop], self.dv_b[start:stop])
+
+
+def joined(parts: Sequence[ImuSamples]) -> ImuSamples:
+    """Consecutive unbatched records as one."""
+    return ImuSamples(*(np.concatenate([getattr(p, f.name) for p in parts])
+                        for f in fields(ImuSamples)))

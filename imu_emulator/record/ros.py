@@ -124,14 +124,17 @@ def mean_covariance(sensor: SensorModel, window_s: np.ndarray) -> np.ndarray:
     return covariance
 
 
+def samples_per_row(dt_s: np.ndarray, rate_hz: float | None) -> int:
+    """IMU samples averaged into one ``/imu/ros`` row at ``rate_hz`` (None: every sample)."""
+    return 1 if rate_hz is None else max(1, round(1.0 / (float(np.median(dt_s)) * rate_hz)))
+
+
 def imu_rows(imu: ImuSamples, rate_hz: float | None, gyro: SensorModel | None = None,
              accel: SensorModel | None = None) -> RosImu:
     """Mean rate and specific force over consecutive blocks of ``round(imu_rate / rate_hz)``
     samples (every sample for None; the last block may be shorter): ``sum(dtheta) / sum(dt)``,
     ``sum(dv) / sum(dt)``, turned to FLU, with the covariances of ``gyro`` and ``accel``."""
-    per_block = 1 if rate_hz is None else max(
-        1, round(1.0 / (float(np.median(imu.dt_s)) * rate_hz)))
-    starts = np.arange(0, len(imu), per_block)
+    starts = np.arange(0, len(imu), samples_per_row(imu.dt_s, rate_hz))
     ends = np.r_[starts[1:], len(imu)] - 1
     window = np.add.reduceat(imu.dt_s, starts)
     begin = imu.time_s[starts] - imu.dt_s[starts]

@@ -31,6 +31,7 @@ on disk always ends on a whole record; :meth:`LogWriter.close` (also on an excep
 ``with``) waits for that thread and adds the summary and footer that make it a finished MCAP.
 """
 
+import math
 import struct
 from collections.abc import Iterable
 from importlib.metadata import version
@@ -45,7 +46,7 @@ from ..errors import LogError, LogWriteError
 from ..flight.truth import FlightEvent, Truth
 from ..gps import GpsFixes
 from ..imu.model import ImuModel
-from ..imu.samples import ImuSamples
+from ..imu.samples import ImuSamples, joined
 from ..local_frame import LocalFrame, pose_enu_flu
 from ..nav.integrity import IntegrityEpochs
 from ..nav.solution import NavSolution
@@ -147,6 +148,8 @@ class LogWriter:
         self._epoch_ns = epoch_ns(epoch_utc)
         self._imu_ros_hz = imu_ros_hz
         self._imu_block = imu_samples_per_message
+        self._imu_held: ImuSamples | None = None  # streamed samples short of a whole message
+        self._tf_static_written = False
         self._fix_hz = fix_hz
         self._file = open(path, "wb", buffering=0)  # noqa: SIM115 (closed by close())
         self._closed = False
@@ -220,13 +223,27 @@ class LogWriter:
         self._events_until_s = self._last_time_s  # a bound is written once, in time order
         self._events(batch)
 
-    def write_imu(self, imu: ImuSamples, model: ImuModel | None = None) -> None:
+    def write_imu(self, imu: ImuSamples, model: ImuModel | None = None, *,
+                  more: bool = False) -> None:
         """``/imu`` (and ``/imu/ros``, ``/tf_static``): every sample of one IMU realization, in
         messages of ``imu_samples_per_message`` consecutive samples, each logged at its last
         sample's time (when a recorder has the block); ``/imu/ros`` covariances from the
-        ``model``'s noise (zero, unknown, without it)."""
+        ``model``'s noise (zero, unknown, without it).
+
+        ``more``: more samples follow (the IMU streamed block by block as the flight goes). The
+        samples past the last whole ``/imu`` message and ``/imu/ros`` row wait for the next
+        call, so the messages are the ones a single call with the whole record writes; a call
+        without ``more`` (:meth:`end_imu`, say) writes what waits.
+        """
         if imu.runs != 1 or imu.dtheta_b.ndim != 2:
             raise LogError(f"a log holds one IMU realization; got a batch of {imu.runs} runs")
+        if self._imu_held is not None:
+            imu, self._imu_held = joined([self._imu_held, imu]), None
+        if more and len(imu):
+            whole = len(imu) - len(imu) % self._imu_group(imu)
+            imu, self._imu_held = imu.rows(0, whole), imu.rows(whole)
+        if len(imu) == 0:
+            return
         columns = {"time_s": imu.time_s, "dt_s": imu.dt_s}
         for k, axis in enumerate("xyz"):
             columns[f"delta_theta_{axis}_rad"] = imu.dtheta_b[:, k]
@@ -238,7 +255,7 @@ class LogWriter:
                 blocks = {k: v[start:stop].reshape(-1, size) for k, v in columns.items()}
                 self._fixed("/imu", payloads.imu_layout(size), blocks,
                             imu.time_s[start + size - 1:stop:size])
-        if "/imu/ros" in self._channels and len(imu):
+        if "/imu/ros" in self._channels:
             noise = (None, None) if model is None else (model.gyro, model.accel)
             rows = ros.imu_rows(imu, self._imu_ros_hz, *noise)
             stamps = payloads.stamp_columns(log_time_ns(time_s=rows.stamp_s,
@@ -247,8 +264,23 @@ class LogWriter:
                 **stamps, "angular_velocity": rows.w_ib_i, "linear_acceleration": rows.f_i,
                 "angular_velocity_covariance": rows.w_covariance,
                 "linear_acceleration_covariance": rows.f_covariance}, rows.end_s)
-            self._fixed("/tf_static", wire.FixedLayout([
-                wire.const("_tf", ros.static_transforms(self._epoch_ns))]), {}, np.zeros(1))
+            if not self._tf_static_written:
+                self._fixed("/tf_static", wire.FixedLayout([
+                    wire.const("_tf", ros.static_transforms(self._epoch_ns))]), {}, np.zeros(1))
+                self._tf_static_written = True
+
+    def end_imu(self, model: ImuModel | None = None) -> None:
+        """The samples :meth:`write_imu` holds back for the next message: the IMU record is
+        complete."""
+        held, self._imu_held = self._imu_held, None
+        if held is not None:
+            self.write_imu(held, model)
+
+    def _imu_group(self, imu: ImuSamples) -> int:
+        """Samples that make whole ``/imu`` messages and whole ``/imu/ros`` rows."""
+        if "/imu/ros" not in self._channels:
+            return self._imu_block
+        return math.lcm(self._imu_block, ros.samples_per_row(imu.dt_s, self._imu_ros_hz))
 
     def write_gps(self, gps: GpsFixes) -> None:
         """``/gps/fix`` for the fixes that reach the filter (the outage events go with the
