@@ -41,9 +41,10 @@ from imu_emulator.nav._kernels import (
     baro_innovation,
     compensate,
     gps_innovation,
+    new_filter_state,
 )
 from imu_emulator.nav._strapdown_kernels import strapdown_step
-from imu_emulator.nav.layout import AUX_BARO, BA, BG, NAV, R, V
+from imu_emulator.nav.layout import AUX_BARO, BG, NAV, R
 
 TRUE_EXTRA = 12  # t (6) and g (6)
 
@@ -141,18 +142,18 @@ def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, tr
     out_cov (w, 2, 2): true covariance of the north, east error at the rows; out_cross
     (G, 2, G, 2): between the grid rows.
     """
-    P0 = model.P0
     n_imu, use_filter, cov_dt, nis_gate = model.n_imu, model.use_filter, model.cov_dt, \
         model.nis_gate
     dt_imu, dtheta, dv = imu.dt, imu.dtheta, imu.dv
-    gps_idx, gps_tau, gps_z, gps_r, lever_b = gps.idx, gps.tau, gps.z, gps.r, gps.lever_b
-    baro_idx, baro_tau, baro_z, baro_r = baro.idx, baro.tau, baro.z, baro.r
+    gps_idx, gps_tau, gps_z, lever_b = gps.idx, gps.tau, gps.z, gps.lever_b
+    baro_idx, baro_tau, baro_z = baro.idx, baro.tau, baro.z
     out_idx, reset_idx, reset_state = schedule.out_idx, schedule.reset_idx, schedule.reset_state
-    n = P0.shape[0]
+    # the filter's own buffers, as the navigator's loop makes them
+    st = new_filter_state(s0, aux0, model)
+    s, aux, P, Kg, Ka, C, elapsed = st.s, st.aux, st.P, st.Kg, st.Ka, st.C, st.elapsed
+    th, dvc, H, z, Kn6 = st.th, st.dvc, st.H, st.z, st.Kn6
+    n = P.shape[0]
     na = n + TRUE_EXTRA
-    s = s0.copy()
-    aux = aux0.copy()
-    P = P0.copy()
     Pt = np.zeros((na, na))
     for i in range(6):
         v = gm_sigma[i] ** 2  # stationary start: e_b = t = g
@@ -162,66 +163,35 @@ def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, tr
     G = grid.shape[0]
     X = np.zeros((na, 2 * G))
     tmpX = np.zeros((na, 2 * G))
-    Kg = np.eye(3)
-    Ka = np.ones(3)
-    compensation(aux, Kg, Ka)
-    prev = np.empty(6)
-    th = np.empty(3)
-    dvc = np.empty(3)
-    C = np.empty((3, 3))
-    dv_n = np.empty(3)
-    w_b = np.empty(3)
-    elapsed = np.zeros(1)
-    sums_C = np.zeros((3, 3, 3))
-    dv_n_sum = np.zeros(3)
-    sums_gyro = np.zeros((3, 9))
-    A = np.zeros((n, n))
-    Phi = np.zeros((n, n))
-    T = np.zeros((n, n))
-    T2 = np.zeros((n, n))
-    W = np.zeros((4, 3, 3))
     At = np.zeros((na, na))
     Phit = np.zeros((na, na))
     Tt = np.zeros((na, na))
     zeros_na = np.zeros(na)
     a_gm = np.empty(6)
-    dx = np.zeros(n)
-    h_pred = np.zeros(6)
-    H = np.zeros((6, n))
-    z = np.zeros(6)
-    R_gps = np.diag(gps_r)
-    R_baro = np.full((1, 1), baro_r)
-    all_states = np.ones(n)
-    vertical = np.zeros(n)
-    vertical[R + 2] = vertical[V + 2] = vertical[BA + 2] = vertical[n_imu] = 1.0
-    nu = np.zeros(6)
-    work6 = np.zeros(6)
-    Kn6 = np.zeros((n, 6))
-    L6 = np.zeros((6, 6))
-    work9 = np.zeros(9)
-    work10 = np.zeros(10)
-    v_before = np.zeros(3)
+    R_gps = np.diag(gps.r)
+    R_baro = np.full((1, 1), baro.r)
     reset = np.zeros((na, na))
     gi, bi, oi, ri, gj = 0, 0, 0, 0, 0
     n_gps, n_baro, n_out = gps_idx.shape[0], baro_idx.shape[0], out_idx.shape[0]
     for k in range(dt_imu.shape[0]):
         dt = dt_imu[k]
-        compensate(dtheta[k], dv[k], aux, Kg, Ka, dt, th, dvc, w_b)
+        compensate(dtheta[k], dv[k], aux, Kg, Ka, dt, th, dvc, st.w_b)
         if k == 0:
-            prev[:3] = th
-            prev[3:] = dvc
-        v_before[:] = s[3:6]
-        strapdown_step(s, prev, th, dvc, dt, C, dv_n)
+            st.prev[:3] = th
+            st.prev[3:] = dvc
+        st.v_before[:] = s[3:6]
+        strapdown_step(s, st.prev, th, dvc, dt, C, st.dv_n)
         gps_now = use_filter and gi < n_gps and gps_idx[gi] == k
         baro_now = use_filter and bi < n_baro and baro_idx[bi] == k
         out_now = oi < n_out and out_idx[oi] == k
-        accumulate_body_terms(C, Kg, Ka, th, dvc, dv_n, dt, sums_C, dv_n_sum, sums_gyro, n_imu)
+        accumulate_body_terms(C, Kg, Ka, th, dvc, st.dv_n, dt, st.sums_c, st.dv_n_sum,
+                              st.sums_gyro, n_imu)
         elapsed[0] += dt
         if elapsed[0] >= cov_dt - EPOCH_TOL_S or gps_now or baro_now or out_now \
                 or k == reset_idx:
             # the true covariance first (the filter's flush resets the sums)
-            error_transition_integral(At, s, elapsed[0], sums_C, dv_n_sum, sums_gyro, n_imu,
-                                      W)
+            error_transition_integral(At, s, elapsed[0], st.sums_c, st.dv_n_sum, st.sums_gyro,
+                                      n_imu, st.W)
             propagate_covariance(Pt, At, C, elapsed[0], zeros_na, true_arw2, true_vrw2, Phit,
                                  Tt)
             for i in range(6):
@@ -230,12 +200,13 @@ def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, tr
             _nav_transition(X[:, :2 * gj], Phit, tmpX)
             _bias_transition(X[:, :2 * gj], n, a_gm)
             if use_filter:
-                _flush(P, s, C, elapsed, sums_C, dv_n_sum, sums_gyro, model, A, Phi, T, W)
+                _flush(P, s, C, elapsed, st.sums_c, st.dv_n_sum, st.sums_gyro, model, st.A,
+                       st.Phi, st.T, st.W)
             else:
                 elapsed[0] = 0.0
-                sums_C[:, :, :] = 0.0
-                dv_n_sum[:] = 0.0
-                sums_gyro[:, :] = 0.0
+                st.sums_c[:, :, :] = 0.0
+                st.dv_n_sum[:] = 0.0
+                st.sums_gyro[:, :] = 0.0
         if k == reset_idx:
             s[:] = reset_state
             aux[:AUX_BARO] = 0.0
@@ -253,22 +224,22 @@ def true_covariance_run(s0, aux0, model, imu, gps, baro, schedule, true_arw2, tr
             if gps_now:
                 m = 6
                 gps_innovation(s, C, Kg, th, dt, lever_b, n_imu, gps_z[gi], gps_tau[gi],
-                               v_before, w_b, h_pred, H, z)
+                               st.v_before, st.w_b, st.h_pred, H, z)
                 # one update's gate: the window test sees no fault on the fault-free centre
-                Rm, mask, gate = R_gps, all_states, nis_gate[0]
+                Rm, mask, gate = R_gps, st.all_states, nis_gate[0]
             else:
                 m = 1
                 baro_innovation(s, aux, baro_z[bi], baro_tau[bi], n_imu, H, z)
-                Rm, mask, gate = R_baro, vertical, np.inf
-            result = correct(dx, P, z[:m], H[:m], Rm, mask, nu[:m], work6[:m], Kn6[:, :m],
-                             L6[:m, :m], T, T2, gate)
+                Rm, mask, gate = R_baro, st.vertical, np.inf
+            result = correct(st.dx, P, z[:m], H[:m], Rm, mask, st.nu[:m], st.work6[:m], Kn6[:, :m],
+                             st.L6[:m, :m], st.T, st.T2, gate)
             if result == APPLIED:
                 # Kn6 holds the applied gain: the true error moves by (I - K H)
                 _gain_transition(Pt, Kn6[:, :m], H[:m], m, n, Tt)
                 _transpose_step(Pt, Pt.copy(), Tt)
                 _gain_transition(Pt, Kn6[:, :m], H[:m], m, n, Tt)
                 _gain_transition(X[:, :2 * gj], Kn6[:, :m], H[:m], m, n, tmpX)
-                inject(s, aux, dx, n_imu, work9, work10)
+                inject(s, aux, st.dx, n_imu, st.work9, st.work10)
                 corrected = True
             if gps_now:
                 gi += 1
