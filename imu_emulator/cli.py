@@ -134,6 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    # the scenario checked first: a refusal costs the schema, not the stages' imports (JSBSim,
+    # numba and its cached kernels: about a second); run_scenario reads it again (a few ms)
+    from imu_emulator import scenario
+
+    scenario.load(args.scenario, args.set)
     from imu_emulator.run import run_scenario
 
     return run_scenario(args.scenario, overrides=args.set, out_dir=args.out,

@@ -22,7 +22,6 @@ from imu_emulator.aircraft_settings import (
     load_settings,
 )
 from imu_emulator.errors import ScenarioError
-from imu_emulator.flight.plan import duration_bound_s
 from imu_emulator.imu_presets import DATASHEETS, PRESETS
 from imu_emulator.scenario_schema import (
     APPROACH_EVENTS,
@@ -219,6 +218,9 @@ def _check_outage_starts(s: Scenario, source: str) -> None:
     starts = [(i, w.start) for i, w in enumerate(s.gps.outage) if not isinstance(w.start, str)]
     if not starts:
         return
+    # the plan's geometry loads numba (earth): only a scenario with such a window needs it
+    from imu_emulator.flight.plan import duration_bound_s
+
     bound = duration_bound_s(s, bank_margin_rad(load_settings(s.aircraft.model)))
     for i, start in starts:
         if bound is not None and start > bound:

@@ -1,6 +1,10 @@
-"""Bad input on the real command line: every case ends before any work with exit status 2 and
+"""Bad input on the command line: every case ends before any work with exit status 2 and
 exactly one line on stderr naming the file or flag, the key and the value, and writes nothing
-(no log, no summary, no output folder)."""
+(no log, no summary, no output folder).
+
+Most cases call the entry point's ``main`` in this interpreter (what the installed command
+calls, its exit status returned instead of exiting); the installed command itself, in a fresh
+interpreter, refuses a bad key with the same line and status, before JSBSim or numba load."""
 
 import os
 import signal
@@ -13,6 +17,7 @@ import pytest
 from support import synthetic
 
 from imu_emulator import __version__
+from imu_emulator.cli import EXIT_BAD_INPUT, main
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.numba_cache import cache_dir
 from imu_emulator.record import LogWriter, package_versions
@@ -21,8 +26,6 @@ REPO = Path(__file__).resolve().parents[1]
 DEFAULT = str(REPO / "scenarios" / "default.toml")
 MC = str(REPO / "scenarios" / "montecarlo_mid_range_1sigma.toml")
 EXE = str(Path(sys.executable).with_name("imu-emulator"))
-
-
 def cli(*args: str, cwd: Path, timeout: float = 120.0) -> subprocess.CompletedProcess:
     return subprocess.run([EXE, *args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout)
@@ -32,16 +35,49 @@ def tree(folder: Path) -> set[Path]:
     return set(folder.rglob("*"))
 
 
-def refused(tmp_path: Path, *args: str) -> str:
-    """Run the CLI on bad input; the one stderr line, after checking nothing was written."""
-    before = tree(tmp_path)
-    done = cli(*args, cwd=tmp_path)
-    assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("imu-emulator: "), done.stderr
-    assert "Traceback" not in done.stderr + done.stdout
-    assert tree(tmp_path) == before, "bad input wrote files"
+def one_refusal_line(status: int, stdout: str, stderr: str) -> str:
+    """The one stderr line of a refusal (exit status 2, no traceback)."""
+    assert status == EXIT_BAD_INPUT, (status, stdout, stderr)
+    lines = stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("imu-emulator: "), stderr
+    assert "Traceback" not in stderr + stdout
     return lines[0]
+
+
+@pytest.fixture
+def refused(tmp_path, monkeypatch, capsys):
+    """``refused(*args)``: run the command on bad input in ``tmp_path``; the one stderr line,
+    after checking nothing was written."""
+    monkeypatch.chdir(tmp_path)
+
+    def refuse(*args: str) -> str:
+        before = tree(tmp_path)
+        capsys.readouterr()
+        status = main(list(args))
+        out = capsys.readouterr()
+        assert tree(tmp_path) == before, "bad input wrote files"
+        return one_refusal_line(status, out.out, out.err)
+
+    return refuse
+
+
+def test_installed_command_refuses_a_bad_key_before_loading_jsbsim_or_numba(tmp_path):
+    args = ["run", DEFAULT, "--out", str(tmp_path / "out"), "--set", 'name="../x"']
+    # the installed script under -X importtime: one stderr line per module imported, then ours
+    done = subprocess.run([sys.executable, "-X", "importtime", EXE, *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120.0)
+    imports = [line for line in done.stderr.splitlines() if line.startswith("import time:")]
+    loaded = {line.rsplit("|", 1)[1].strip() for line in imports}
+    assert "imu_emulator.scenario" in loaded and "imu_emulator.cli" in loaded
+    assert not loaded & {"jsbsim", "numba", "imu_emulator.run"}, "a refusal loaded the stages"
+    rest = "".join(line + "\n" for line in done.stderr.splitlines() if line not in imports)
+    line = one_refusal_line(done.returncode, done.stdout, rest)
+    assert line == (f"imu-emulator: {DEFAULT} (with --set): name = '../x': must be a plain "
+                    "file stem: 1 to 100 of A-Z a-z 0-9 _ . + -, starting with a letter or "
+                    "digit")
+    plain = cli(*args, cwd=tmp_path)  # the command as a user types it: the same line, status
+    assert (plain.returncode, plain.stderr.splitlines()) == (EXIT_BAD_INPUT, [line])
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(("override", "expected"), [
@@ -67,12 +103,12 @@ def refused(tmp_path: Path, *args: str) -> str:
     ('gps.outage=[{start="hold_entry",end="exit_straight_end"}]',
      "gps.outage[0].end = 'exit_straight_end': this flight has no exit straight"),
 ])
-def test_run_refuses_a_bad_key_before_flying(tmp_path, override, expected):
-    line = refused(tmp_path, "run", DEFAULT, "--out", str(tmp_path / "out"), "--set", override)
+def test_run_refuses_a_bad_key_before_flying(refused, tmp_path, override, expected):
+    line = refused("run", DEFAULT, "--out", str(tmp_path / "out"), "--set", override)
     assert f"{DEFAULT} (with --set): {expected}" in line
 
 
-def test_bad_files_and_paths(tmp_path):
+def test_bad_files_and_paths(refused, tmp_path):
     folder = tmp_path / "a_folder.toml"
     folder.mkdir()
     latin1 = tmp_path / "latin1.toml"
@@ -98,7 +134,7 @@ def test_bad_files_and_paths(tmp_path):
         (("sweep", str(folder), "--out", out), f"{folder}: is a folder; must be a grid file"),
     ]
     for args, expected in cases:
-        assert expected in refused(tmp_path, *args), args
+        assert expected in refused(*args), args
 
 
 def test_version(tmp_path):
