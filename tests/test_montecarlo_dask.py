@@ -9,16 +9,18 @@ import pytest
 from distributed import Client, LocalCluster
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight.session import fly
 from imu_emulator.montecarlo import monte_carlo, population_from_config, prepare
 from imu_emulator.montecarlo.engine import RESULT_FIELDS
 
-RUNS, BATCH_RUNS = 48, 8
+# six batches of two: a batch still queued or running on the other worker when the first ends
+RUNS, BATCH_RUNS = 12, 2
 
 
 @pytest.fixture(scope="module")
-def study():
-    """A tactical IMU with a misalignment population, the GPS/baro-aided filter, 1 cycle."""
+def study(short_flight):
+    """A tactical IMU with a misalignment population, the GPS/baro-aided filter, over the
+    suite's short flight (its seed, IMU, GPS and Monte Carlo keys do not reach the still-air
+    flight)."""
     s = scenario_io.from_dict({
         "name": "short", "seed": 4, "hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5},
         "gps": {"outage": [{"start": "hold_entry", "end": "hold_exit"}]},
@@ -26,7 +28,7 @@ def study():
         "montecarlo": {"navigator": "filter", "population": {
             "gyro": {"misalignment": {"dist": "normal", "sigma": 1e-4}}}}})
     population = population_from_config(s.montecarlo, s.seed)
-    shared = prepare(s, fly(s), population)
+    shared = prepare(s, short_flight, population)
     return shared, population, monte_carlo(shared, population, RUNS, batch_runs=BATCH_RUNS)
 
 
