@@ -39,7 +39,7 @@ def _best(repeat: int, run) -> tuple[float, float]:
     return min(wall), min(cpu)
 
 
-def _caller_seconds(path: Path, flight: synthetic.Flight) -> tuple[float, float]:
+def _caller_seconds(path: Path, flight: synthetic.StageValues) -> tuple[float, float]:
     """(seconds inside the write_* calls, seconds closing): the chunks compress on the
     writer's thread, so a run's stages compute while the previous channel compresses."""
     inside = 0.0

@@ -14,7 +14,7 @@ Needs ``chromium`` (``apt-get install -y chromium``) and ``websocket-client``.
 import shutil
 
 import pytest
-from support.racetrack_log import write_racetrack_log
+from support.synthetic import write_racetrack_log
 
 from imu_emulator import playback
 from imu_emulator.playback.screenshot import PANELS, panel_shortfalls, render_in_chromium

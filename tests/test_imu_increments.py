@@ -3,7 +3,7 @@ check, and a perfect IMU reproducing the truth attitude through an independent i
 
 import numpy as np
 import pytest
-from support import synthetic
+from support import kinematic
 from support.attitude import attitude_error_arcsec
 
 from imu_emulator import earth, rotations
@@ -23,7 +23,7 @@ def test_parked_aircraft_reads_earth_rate_and_normal_gravity():
     g_n = earth.stack3(earth.gravity_n(lat, alt))  # Somigliana: gravitation + centrifugal
     w_ib_b, f_b = C_nb.T @ w_ie_n, -C_nb.T @ g_n  # parked: w_nb = w_en = 0, a = 0
     n, dt = 2001, 1.0 / 200.0
-    truth = synthetic.rates_truth(np.tile(w_ib_b, (n, 1)), np.tile(f_b, (n, 1)), dt, lat_rad=lat)
+    truth = kinematic.rates_truth(np.tile(w_ib_b, (n, 1)), np.tile(f_b, (n, 1)), dt, lat_rad=lat)
     out = measure(ideal_increments(truth, 100.0), ImuModel.from_config(ImuConfig()), 0)
     w_err = np.abs(out.w_ib_b - w_ib_b).max() / np.linalg.norm(w_ib_b)
     f_err = np.abs(out.f_b - f_b).max() / np.linalg.norm(f_b)
@@ -36,7 +36,7 @@ def test_parked_aircraft_reads_earth_rate_and_normal_gravity():
 def test_samples_end_on_truth_rows_and_sum_the_steps():
     rng = np.random.default_rng(3)
     n, dt, m = 1003, 1.0 / 240.0, 4  # 240 Hz truth, 60 Hz IMU; 2 trailing steps dropped
-    truth = synthetic.rates_truth(rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), dt)
+    truth = kinematic.rates_truth(rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), dt)
     ideal = ideal_increments(truth, 60.0)
     k = (n - 1) // m
     assert len(ideal) == k
@@ -54,7 +54,7 @@ def test_delta_v_integrates_a_linearly_varying_specific_force_exactly():
     n, dt = 801, 1.0 / 200.0
     t = np.arange(n) * dt
     f0, slope = np.array([0.5, -1.0, -9.8]), np.array([0.2, 0.03, -0.1])  # m/s^2, m/s^3
-    truth = synthetic.rates_truth(np.zeros((n, 3)), f0 + slope * t[:, None], dt)
+    truth = kinematic.rates_truth(np.zeros((n, 3)), f0 + slope * t[:, None], dt)
     ideal = ideal_increments(truth, 50.0)
     t_end = ideal.time_s[:, None]
     t_start = t_end - ideal.dt_s[:, None]
@@ -64,7 +64,7 @@ def test_delta_v_integrates_a_linearly_varying_specific_force_exactly():
 
 @pytest.mark.parametrize("rate_hz", [150.0, 400.0, 99.9999])
 def test_imu_rate_must_be_whole_jsbsim_steps(rate_hz):
-    truth = synthetic.rates_truth(np.zeros((10, 3)), np.zeros((10, 3)), 1.0 / 200.0)
+    truth = kinematic.rates_truth(np.zeros((10, 3)), np.zeros((10, 3)), 1.0 / 200.0)
     with pytest.raises(ScenarioError) as err:
         ideal_increments(truth, rate_hz)
     assert "imu.rate_hz" in str(err.value) and "flight.rate_hz = 200" in str(err.value)
@@ -103,7 +103,7 @@ def integrate_attitude(q0: np.ndarray, dtheta: np.ndarray, coning: bool = True) 
 def test_perfect_imu_reproduces_a_manoeuvring_attitude():
     n, dt, m = 2 * 30000 + 1, 1.0 / 200.0, 2  # 5 min at 200 Hz, IMU at 100 Hz
     w, q_ib = _coning_flight(n, dt)
-    truth = synthetic.rates_truth(w, np.zeros((n, 3)), dt, q_ib=q_ib)
+    truth = kinematic.rates_truth(w, np.zeros((n, 3)), dt, q_ib=q_ib)
     ideal = ideal_increments(truth, 100.0)
     err = attitude_error_arcsec(q_ib[::m][: len(ideal) + 1],
                                  integrate_attitude(q_ib[0], ideal.dtheta_b))

@@ -4,7 +4,7 @@ reproducibility, run i of a batch = the single run of its seed)."""
 
 import numpy as np
 import pytest
-from support import synthetic
+from support import kinematic
 
 from imu_emulator import scenario
 from imu_emulator.imu import (
@@ -238,7 +238,7 @@ def test_a_generator_draws_one_reproducible_realization():
 
 def test_emulate_wires_the_imu_stage_seed():
     rng = np.random.default_rng(1)
-    truth = synthetic.rates_truth(rng.normal(size=(401, 3)), rng.normal(size=(401, 3)), 1.0 / 200.0)
+    truth = kinematic.rates_truth(rng.normal(size=(401, 3)), rng.normal(size=(401, 3)), 1.0 / 200.0)
     direct = measure(ideal_increments(truth, 100.0), ImuModel.from_config(TACTICAL),
                      stage_seed(9, "imu"))
     assert emulate(truth, TACTICAL, 9).dtheta_b.tobytes() == direct.dtheta_b.tobytes()

@@ -1,7 +1,7 @@
 """Rerun playback: a 5-cycle racetrack log written with the project's LogWriter is played into
 an .rrd, which is read back headlessly (rr.chunk.RrdReader) and compared with the log.
 
-The log (tests/support/racetrack_log.py) is synthetic but shaped like a flight: 120 s inbound
+The log (tests/support/synthetic.py) is synthetic but shaped like a flight: 120 s inbound
 with GPS, 5 racetrack cycles with GPS withheld, 60 s after; the nav error during the coast is
 the paper's Appendix B model for f1 = f2 = 1e-4.
 """
@@ -19,7 +19,8 @@ import numpy as np
 import pyarrow as pa
 import pytest
 import rerun as rr
-from support.racetrack_log import LEG_S, SPEED_KT, racetrack_ne_m, write_racetrack_log
+from support.kinematic import LEG_S, SPEED_KT, racetrack_ne_m
+from support.synthetic import write_racetrack_log
 
 from imu_emulator import earth, playback
 from imu_emulator.errors import ImuEmulatorError, LogError

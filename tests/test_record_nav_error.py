@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from support import synthetic
+from support import kinematic, synthetic
 
 from imu_emulator.earth import C_en, ecef_to_geodetic, geodetic_to_ecef, stack3
 from imu_emulator.errors import LogError
@@ -37,7 +37,7 @@ def _worst(name, got, expected):
 
 
 def test_known_displacement_and_rotation_are_recovered():
-    truth = synthetic.truth(120.0)
+    truth = kinematic.circle(120.0)
     rows = np.arange(0, len(truth), 20)
     dr_n, dpsi_n = np.array([120.0, -75.0, 8.0]), np.array([50e-6, -30e-6, 200e-6])
     course = np.deg2rad(30.0)
@@ -68,7 +68,7 @@ def test_known_displacement_and_rotation_are_recovered():
 
 
 def test_cross_track_is_positive_right_of_the_inbound_course():
-    truth = synthetic.truth(10.0)
+    truth = kinematic.circle(10.0)
     rows = np.array([0])
     # inbound course north, nav 10 m east of truth: 10 m right of course, 0 along
     err = nav_error(_nav_at(truth, rows, dr_n=np.array([0.0, 10.0, 0.0])), truth,
@@ -79,7 +79,7 @@ def test_cross_track_is_positive_right_of_the_inbound_course():
 
 
 def test_truth_between_rows_is_interpolated_exactly_for_uniform_motion():
-    base = synthetic.truth(20.0)
+    base = kinematic.circle(20.0)
     t = base.time_s
     rate_rps = np.deg2rad(3.0)
     truth = dataclasses.replace(
@@ -103,7 +103,7 @@ def test_truth_between_rows_is_interpolated_exactly_for_uniform_motion():
 
 
 def test_nav_outside_the_truth_is_an_error():
-    truth = synthetic.truth(10.0)
+    truth = kinematic.circle(10.0)
     nav = synthetic.nav(truth, np.random.default_rng(0))
     late = dataclasses.replace(nav, time_s=nav.time_s + 20.0)
     with pytest.raises(LogError, match="outside the truth"):
@@ -111,7 +111,7 @@ def test_nav_outside_the_truth_is_an_error():
 
 
 def test_interpolation_across_the_antimeridian():
-    base = synthetic.truth(2.0)
+    base = kinematic.circle(2.0)
     t = base.time_s
     lon = np.deg2rad(179.9999) + 2e-6 * t * 100.0  # passes +180 deg east-bound
     truth = dataclasses.replace(base, lon_rad=np.mod(lon + np.pi, 2.0 * np.pi) - np.pi)

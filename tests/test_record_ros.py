@@ -3,7 +3,7 @@ and covariances of the mean against the spread of real noisy IMU realizations.""
 
 import numpy as np
 import pytest
-from support import synthetic
+from support import kinematic
 
 from imu_emulator import scenario
 from imu_emulator.imu import ImuModel, ImuSamples, ideal_increments, measure
@@ -25,7 +25,7 @@ def noisy():
         "rate_hz": 100.0, "gyro": {"random_walk_deg_rh": ARW_DEG_RH,
                                    "quantization_rad": GYRO_LSB_RAD},
         "accel": {"random_walk_mps_rh": VRW_MPS_RH, "quantization_mps": ACCEL_LSB_MPS}}}).imu
-    ideal = ideal_increments(synthetic.truth(DURATION_S), 100.0)
+    ideal = ideal_increments(kinematic.circle(DURATION_S), 100.0)
     model = ImuModel.from_config(imu_cfg)
     perfect = ImuModel.from_config(scenario.from_dict({}).imu)
     return model, measure(ideal, model, 7), measure(ideal, perfect, 7)

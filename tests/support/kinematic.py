@@ -1,15 +1,25 @@
-"""Kinematic flights with exact IMU increments, built independently of the navigator (checked
-against closed forms in tests/test_nav_trajectories.py).
+"""Flights as kinematics -> Truth: the one place the tests build a flown trajectory without
+JSBSim (the layer above, tests/support/synthetic.py, turns a Truth into the other stage values
+and a log).
 
-A trajectory is given by its heading-rate profile r(t) over the WGS-84 / J2 Earth at constant
-altitude, ground speed and pitch, banked for a coordinated turn (tan(roll) = V r / g). Position
-comes from a tight ODE solution of lat' = v_N / (R_N + h), lon' = v_E / ((R_E + h) cos lat);
-the body rate from the Euler-angle rates, w_ib_b = w_nb_b + C_bn (w_ie_n + w_en_n); the specific
-force from f_n = dv_n/dt - g_n + (2 w_ie_n + w_en_n) x v_n (Groves 2013 eq. 5.53 read
-backwards). The increments are the integrals of w_ib_b and f_b over each interval by 6-point
-Gauss-Legendre quadrature, as ImuSamples defines them.
+Exact flights, with exact IMU increments, built independently of the navigator (checked against
+closed forms in tests/test_nav_trajectories.py): a trajectory is given by its heading-rate
+profile r(t) over the WGS-84 / J2 Earth at constant altitude, ground speed and pitch, banked for
+a coordinated turn (tan(roll) = V r / g). Position comes from a tight ODE solution of
+lat' = v_N / (R_N + h), lon' = v_E / ((R_E + h) cos lat); the body rate from the Euler-angle
+rates, w_ib_b = w_nb_b + C_bn (w_ie_n + w_en_n); the specific force from
+f_n = dv_n/dt - g_n + (2 w_ie_n + w_en_n) x v_n (Groves 2013 eq. 5.53 read backwards). The
+increments are the integrals of w_ib_b and f_b over each interval by 6-point Gauss-Legendre
+quadrature, as ImuSamples defines them.
+
+Closed-form truths, whose channels are consistent only as far as their tests need:
+:func:`circle` (constant speed, height and bank about a fix, for the log's tests),
+:func:`racetrack_hold` (the instant-turn racetrack placed with the small-offset geodetic
+formulas, for the playback's) and :func:`rates_truth` (given body rates and specific forces,
+for the IMU stage's).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +29,9 @@ from imu_emulator import earth
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.imu.samples import ImuSamples
 from imu_emulator.rotations import euler_to_quat_stack, quat_to_dcm_stack
+from imu_emulator.units import KT_TO_MPS
+
+EPOCH_UTC = "2026-06-01T12:00:00Z"
 
 LAT0_RAD = np.radians(40.0)
 LON0_RAD = np.radians(-75.0)
@@ -150,7 +163,7 @@ def flight_from(evaluate, t_end: float, *, imu_hz: float = 100.0, truth_hz: floa
                   w_ib_b=tr["w_ib_b"], f_b=tr["f_b"],
                   pressure_altitude_m=tr["alt"] + baro_offset_m,
                   tas_mps=np.linalg.norm(tr["v_n"], axis=1), kias=100.0 * one,
-                  dt_s=1.0 / truth_hz, epoch_utc="2026-06-01T12:00:00Z")
+                  dt_s=1.0 / truth_hz, epoch_utc=EPOCH_UTC)
     dt = 1.0 / imu_hz
     n = int(round(t_end * imu_hz))
     t_end_k = np.arange(1, n + 1) * dt
@@ -214,3 +227,108 @@ def stationary_increments(lat_rad: float, alt_m: float, q_nb: np.ndarray, dt_s: 
     return ImuSamples(time_s=np.arange(1, n + 1) * dt_s, dt_s=np.full(n, dt_s),
                       dtheta_b=np.tile(C_bn @ w_ie * dt_s, (n, 1)),
                       dv_b=np.tile(-C_bn @ g_n * dt_s, (n, 1)))
+
+
+# the circle of the log's tests: a coordinated turn about the fix at constant speed and height
+CIRCLE_FIX_LAT_RAD, CIRCLE_FIX_LON_RAD = np.deg2rad(40.0), np.deg2rad(-105.0)
+CIRCLE_RADIUS_M, CIRCLE_SPEED_MPS, CIRCLE_ALT_M = 3000.0, 60.0, 1500.0
+M_PER_RAD = 6.37e6  # the circle's spherical metres per radian of latitude
+
+
+def circle(duration_s: float, *, dt_s: float = 1.0 / 200.0) -> Truth:
+    """Truth rows every ``dt_s`` over ``[0, duration_s)`` of the circle: heading = V t / R,
+    bank atan(V^2 / (R g)); w_ib_b the turn rate about z and f_b -g (placeholders of the
+    right size), r_i zero, v_i and q_ib copies of v_n and q_nb."""
+    t = np.arange(round(duration_s / dt_s)) * dt_s
+    angle = CIRCLE_SPEED_MPS / CIRCLE_RADIUS_M * t
+    north, east = CIRCLE_RADIUS_M * np.sin(angle), CIRCLE_RADIUS_M * (1.0 - np.cos(angle))
+    lat = CIRCLE_FIX_LAT_RAD + north / M_PER_RAD
+    lon = CIRCLE_FIX_LON_RAD + east / (M_PER_RAD * np.cos(CIRCLE_FIX_LAT_RAD))
+    v_n = np.stack([CIRCLE_SPEED_MPS * np.cos(angle), CIRCLE_SPEED_MPS * np.sin(angle), 0.0 * t],
+                   axis=1)
+    bank = np.full_like(t, np.arctan(CIRCLE_SPEED_MPS**2 / (CIRCLE_RADIUS_M * 9.81)))
+    q_nb = euler_to_quat_stack(bank, np.full_like(t, 0.02), angle)
+    zeros3 = np.zeros((len(t), 3))
+    return Truth(time_s=t, lat_rad=lat, lon_rad=lon, alt_m=np.full_like(t, CIRCLE_ALT_M),
+                 v_n=v_n, q_nb=q_nb, r_i=zeros3, v_i=v_n.copy(), q_ib=q_nb.copy(),
+                 epa_rad=7.29e-5 * t,
+                 w_ib_b=np.tile([0.0, 0.0, CIRCLE_SPEED_MPS / CIRCLE_RADIUS_M], (len(t), 1)),
+                 f_b=np.tile([0.0, 0.0, -9.81], (len(t), 1)),
+                 pressure_altitude_m=np.full_like(t, CIRCLE_ALT_M),
+                 tas_mps=np.full_like(t, CIRCLE_SPEED_MPS), kias=np.full_like(t, 110.0),
+                 dt_s=dt_s, epoch_utc=EPOCH_UTC)
+
+
+def rates_truth(w_ib_b: np.ndarray, f_b: np.ndarray, dt_s: float,
+                q_ib: np.ndarray | None = None, lat_rad: float = 0.0) -> Truth:
+    """A Truth carrying the given body rates and specific forces; the other channels are
+    placeholders of the right shape (the IMU stage reads only these, q_ib for checks)."""
+    n = w_ib_b.shape[0]
+    zeros = np.zeros(n)
+    unit_q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    return Truth(time_s=np.arange(n) * dt_s, lat_rad=zeros + lat_rad, lon_rad=zeros,
+                 alt_m=zeros, v_n=np.zeros((n, 3)), q_nb=unit_q, r_i=np.zeros((n, 3)),
+                 v_i=np.zeros((n, 3)), q_ib=unit_q if q_ib is None else q_ib, epa_rad=zeros,
+                 w_ib_b=w_ib_b, f_b=f_b, pressure_altitude_m=zeros, tas_mps=zeros,
+                 kias=zeros, dt_s=dt_s, epoch_utc=EPOCH_UTC)
+
+
+# the racetrack of the playback's tests: 120 s inbound to the fix, 1-minute legs and 180-deg
+# turns (right, inbound 360), 60 s after, at 108 kt and 1500 m, rows every 0.1 s
+HOLD_DT_S = 0.1
+APPROACH_S, LEG_S, AFTER_S = 120.0, 60.0, 60.0
+SPEED_KT = 108.0
+HOLD_ALT_M = 1500.0
+
+
+def racetrack_ne_m(time_s: np.ndarray, speed_mps: float, leg_s: float) -> tuple:
+    """North, east (m from the fix), heading (rad) and turn sign (+1 right turn, 0 straight) of
+    a right-hand racetrack entered at the fix heading north, at times from hold entry."""
+    omega = math.pi / leg_s  # 180 deg in one leg time
+    radius, length = speed_mps / omega, speed_mps * leg_s
+    tau = np.mod(time_s, 4 * leg_s)
+    segment = np.minimum((tau // leg_s).astype(int), 3)
+    s = tau - segment * leg_s
+    north = np.select([segment == 0, segment == 1, segment == 2],
+                      [radius * np.sin(omega * s), -speed_mps * s,
+                       -length - radius * np.sin(omega * s)], -length + speed_mps * s)
+    east = np.select([segment == 0, segment == 1, segment == 2],
+                     [radius * (1 - np.cos(omega * s)), 2 * radius + 0 * s,
+                      radius * (1 + np.cos(omega * s))], 0 * s)
+    heading = np.select([segment == 0, segment == 1, segment == 2],
+                        [omega * s, math.pi + 0 * s, math.pi + omega * s], 0 * s)
+    return north, east, heading, np.where(segment % 2 == 0, 1.0, 0.0)
+
+
+def geodetic_offset(fix_lat: float, fix_lon: float, alt_m: float, north: np.ndarray,
+                    east: np.ndarray) -> tuple:
+    """Small-offset geodetic formulas: dlat = dN / (R_N + h), dlon = dE / ((R_E + h) cos lat)."""
+    r_n, r_e = earth.radii_of_curvature(fix_lat)
+    return (fix_lat + north / (r_n + alt_m),
+            fix_lon + east / ((r_e + alt_m) * math.cos(fix_lat)))
+
+
+def racetrack_hold(fix_lat: float, fix_lon: float, cycles: int, epoch_utc: str
+                   ) -> tuple[Truth, np.ndarray, np.ndarray]:
+    """The racetrack flight's Truth about the fix (``cycles`` racetracks after
+    ``APPROACH_S`` inbound, ``AFTER_S`` outbound north), with its north and east offsets from
+    the fix (m); w_ib_b and f_b zero, r_i zero, v_i and q_ib copies of v_n and q_nb."""
+    speed = SPEED_KT * KT_TO_MPS
+    entry, exit_ = APPROACH_S, APPROACH_S + cycles * 4 * LEG_S
+    t = np.arange(round((exit_ + AFTER_S) / HOLD_DT_S) + 1) * HOLD_DT_S
+    north, east, heading, turning = racetrack_ne_m(t - entry, speed, LEG_S)
+    before, after = t < entry, t > exit_
+    north = np.where(before, -speed * (entry - t), np.where(after, speed * (t - exit_), north))
+    east = np.where(before | after, 0.0, east)
+    heading = np.where(before | after, 0.0, heading)
+    roll = np.where(before | after, 0.0, turning * np.arctan(speed * math.pi / LEG_S / 9.81))
+    lat, lon = geodetic_offset(fix_lat, fix_lon, HOLD_ALT_M, north, east)
+    q_nb = euler_to_quat_stack(roll, np.full_like(t, 0.03), heading)
+    v_n = speed * np.stack([np.cos(heading), np.sin(heading), 0 * t], axis=1)
+    z3 = np.zeros((len(t), 3))
+    truth = Truth(time_s=t, lat_rad=lat, lon_rad=lon, alt_m=np.full_like(t, HOLD_ALT_M),
+                  v_n=v_n, q_nb=q_nb, r_i=z3, v_i=v_n, q_ib=q_nb, epa_rad=0 * t, w_ib_b=z3,
+                  f_b=z3, pressure_altitude_m=np.full_like(t, HOLD_ALT_M),
+                  tas_mps=np.full_like(t, speed), kias=np.full_like(t, 100.0), dt_s=HOLD_DT_S,
+                  epoch_utc=epoch_utc)
+    return truth, north, east

@@ -1,17 +1,22 @@
-"""Synthetic stage values of realistic size and content, for the log's tests and benchmark.
+"""Truth -> the other stage values -> a log: the layer above tests/support/kinematic.py, for the
+log's, the playback's and the analysis' tests and the record benchmark.
 
-An aircraft circles a fix at constant speed, height and bank (a coordinated turn), so every
-channel has smooth, full-precision values: truth at the JSBSim rate, IMU increments with white
-noise, GPS at 1 Hz withheld over a window, and a navigation solution that drifts off the truth.
-The values are self-consistent only as far as the log needs (shapes, ranges, times); they are
-not a flight.
+:func:`flight`: the kinematic circle (:func:`.kinematic.circle`) with IMU increments of white
+noise, GPS at 1 Hz withheld over a window, and a navigation solution that drifts off the truth,
+so every channel has smooth, full-precision values; self-consistent only as far as the log needs
+(shapes, ranges, times). :func:`write_racetrack_log`: the racetrack hold
+(:func:`.kinematic.racetrack_hold`) with GPS outside the hold and, during the coast, the nav
+error of the paper's Appendix B model (analysis.farrell1999) for f1 = f2 = 1e-4. Both are
+written by :func:`write_log`, the way a run writes its stages.
 """
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from analysis import farrell1999
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.gps import GpsFixes
 from imu_emulator.imu.samples import ImuSamples
@@ -19,45 +24,28 @@ from imu_emulator.nav.integrity import IntegrityEpochs, integrity_epochs
 from imu_emulator.nav.solution import NavSolution
 from imu_emulator.record.tracks import ErrorTrack
 from imu_emulator.record.writer import LogWriter, package_versions
-from imu_emulator.rotations import euler_to_quat_stack
+from imu_emulator.scenario import from_dict, to_toml
+from imu_emulator.units import DEG_TO_RAD, DPH_TO_RPS, UG_TO_MPS2
 
-FIX_LAT_RAD, FIX_LON_RAD = np.deg2rad(40.0), np.deg2rad(-105.0)
-EPOCH_UTC = "2026-06-01T12:00:00Z"
-_RADIUS_M, _SPEED_MPS, _ALT_M = 3000.0, 60.0, 1500.0
-_M_PER_RAD = 6.37e6
+from .kinematic import (
+    APPROACH_S,
+    CIRCLE_FIX_LAT_RAD,
+    CIRCLE_FIX_LON_RAD,
+    EPOCH_UTC,
+    HOLD_ALT_M,
+    LEG_S,
+    M_PER_RAD,
+    SPEED_KT,
+    circle,
+    geodetic_offset,
+    racetrack_hold,
+    racetrack_ne_m,
+)
 
-
-def truth(duration_s: float, *, dt_s: float = 1.0 / 200.0) -> Truth:
-    """Truth rows every ``dt_s`` over ``[0, duration_s)``."""
-    t = np.arange(round(duration_s / dt_s)) * dt_s
-    angle = _SPEED_MPS / _RADIUS_M * t
-    north, east = _RADIUS_M * np.sin(angle), _RADIUS_M * (1.0 - np.cos(angle))
-    lat = FIX_LAT_RAD + north / _M_PER_RAD
-    lon = FIX_LON_RAD + east / (_M_PER_RAD * np.cos(FIX_LAT_RAD))
-    v_n = np.stack([_SPEED_MPS * np.cos(angle), _SPEED_MPS * np.sin(angle), 0.0 * t], axis=1)
-    bank = np.full_like(t, np.arctan(_SPEED_MPS**2 / (_RADIUS_M * 9.81)))
-    q_nb = euler_to_quat_stack(bank, np.full_like(t, 0.02), angle)
-    zeros3 = np.zeros((len(t), 3))
-    return Truth(time_s=t, lat_rad=lat, lon_rad=lon, alt_m=np.full_like(t, _ALT_M), v_n=v_n,
-                 q_nb=q_nb, r_i=zeros3, v_i=v_n.copy(), q_ib=q_nb.copy(), epa_rad=7.29e-5 * t,
-                 w_ib_b=np.tile([0.0, 0.0, _SPEED_MPS / _RADIUS_M], (len(t), 1)),
-                 f_b=np.tile([0.0, 0.0, -9.81], (len(t), 1)),
-                 pressure_altitude_m=np.full_like(t, _ALT_M), tas_mps=np.full_like(t, _SPEED_MPS),
-                 kias=np.full_like(t, 110.0), dt_s=dt_s, epoch_utc=EPOCH_UTC)
-
-
-def rates_truth(w_ib_b: np.ndarray, f_b: np.ndarray, dt_s: float,
-                    q_ib: np.ndarray | None = None, lat_rad: float = 0.0) -> Truth:
-    """A Truth carrying the given body rates and specific forces; the other channels are
-    placeholders of the right shape (the IMU stage reads only these, q_ib for checks)."""
-    n = w_ib_b.shape[0]
-    zeros = np.zeros(n)
-    unit_q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
-    return Truth(time_s=np.arange(n) * dt_s, lat_rad=zeros + lat_rad, lon_rad=zeros,
-                 alt_m=zeros, v_n=np.zeros((n, 3)), q_nb=unit_q, r_i=np.zeros((n, 3)),
-                 v_i=np.zeros((n, 3)), q_ib=unit_q if q_ib is None else q_ib, epa_rad=zeros,
-                 w_ib_b=w_ib_b, f_b=f_b, pressure_altitude_m=zeros, tas_mps=zeros,
-                 kias=zeros, dt_s=dt_s, epoch_utc="2026-06-01T12:00:00Z")
+FIX_LAT_RAD, FIX_LON_RAD = CIRCLE_FIX_LAT_RAD, CIRCLE_FIX_LON_RAD
+# the circle's fix and epoch, which the log's tests take their expectations from
+__all__ = ["EPOCH_UTC", "FIX_LAT_RAD", "FIX_LON_RAD", "RacetrackLog", "StageValues", "events",
+           "flight", "gps", "imu", "integrity", "nav", "write_log", "write_racetrack_log"]
 
 
 def imu(duration_s: float, rng: np.random.Generator, *, rate_hz: float = 100.0) -> ImuSamples:
@@ -82,12 +70,12 @@ def gps(truth_rows: Truth, rng: np.random.Generator, *, outage: tuple[float, flo
     sigma = np.array([2.0, 2.0, 3.0])
     noise = rng.standard_normal((len(kept), 3)) * sigma
     return GpsFixes(time_s=truth_rows.time_s[kept],
-                     lat_rad=truth_rows.lat_rad[kept] + noise[:, 0] / _M_PER_RAD,
-                     lon_rad=truth_rows.lon_rad[kept] + noise[:, 1] / _M_PER_RAD,
-                     alt_m=truth_rows.alt_m[kept] - noise[:, 2],
-                     v_n=truth_rows.v_n[kept] + 0.05 * rng.standard_normal((len(kept), 3)),
-                     sigma_r_n=sigma, sigma_v_n=np.full(3, 0.05), lever_arm_b=np.zeros(3),
-                     outages=np.array([outage]))
+                    lat_rad=truth_rows.lat_rad[kept] + noise[:, 0] / M_PER_RAD,
+                    lon_rad=truth_rows.lon_rad[kept] + noise[:, 1] / M_PER_RAD,
+                    alt_m=truth_rows.alt_m[kept] - noise[:, 2],
+                    v_n=truth_rows.v_n[kept] + 0.05 * rng.standard_normal((len(kept), 3)),
+                    sigma_r_n=sigma, sigma_v_n=np.full(3, 0.05), lever_arm_b=np.zeros(3),
+                    outages=np.array([outage]))
 
 
 def nav(truth_rows: Truth, rng: np.random.Generator, *, rate_hz: float = 10.0,
@@ -104,8 +92,8 @@ def nav(truth_rows: Truth, rng: np.random.Generator, *, rate_hz: float = 10.0,
         return np.abs(rng.standard_normal(shape)) + 0.1
 
     return NavSolution(
-        time_s=t, lat_rad=truth_rows.lat_rad[rows] + drift_m[:, 0] / _M_PER_RAD,
-        lon_rad=truth_rows.lon_rad[rows] + drift_m[:, 1] / (_M_PER_RAD * np.cos(FIX_LAT_RAD)),
+        time_s=t, lat_rad=truth_rows.lat_rad[rows] + drift_m[:, 0] / M_PER_RAD,
+        lon_rad=truth_rows.lon_rad[rows] + drift_m[:, 1] / (M_PER_RAD * np.cos(FIX_LAT_RAD)),
         alt_m=truth_rows.alt_m[rows] - drift_m[:, 2],
         v_n=truth_rows.v_n[rows] + 0.01 * rng.standard_normal((n, 3)),
         q_nb=q / np.linalg.norm(q, axis=1)[:, None],
@@ -130,39 +118,52 @@ def events(duration_s: float) -> tuple[FlightEvent, ...]:
 
 
 @dataclass(frozen=True)
-class Flight:
-    """Every stage value of one synthetic flight."""
+class StageValues:
+    """Every stage value of one synthetic flight, and the fix and course its nav error is
+    taken about; ``imu`` None for a log without ``/imu``."""
 
     truth: Truth
-    imu: ImuSamples
+    imu: ImuSamples | None
     gps: GpsFixes
     nav: NavSolution
     events: tuple[FlightEvent, ...]
     truth_hz: float = 10.0
     inbound_course_rad: float = 0.0
+    fix_lat_rad: float = FIX_LAT_RAD
+    fix_lon_rad: float = FIX_LON_RAD
 
 
-def flight(duration_s: float, *, seed: int = 0, extra_names: tuple[str, ...] = ()) -> Flight:
-    """A synthetic flight of ``duration_s``: GPS withheld over its middle third."""
+def flight(duration_s: float, *, seed: int = 0, extra_names: tuple[str, ...] = ()
+           ) -> StageValues:
+    """The circle's stage values over ``duration_s``: GPS withheld over its middle third."""
     rng = np.random.default_rng(seed)
-    flown = truth(duration_s)
+    flown = circle(duration_s)
     outage = (duration_s / 3.0, 2.0 * duration_s / 3.0)
-    return Flight(truth=flown, imu=imu(duration_s, rng), gps=gps(flown, rng, outage=outage),
-                  nav=nav(flown, rng, extra_names=extra_names), events=events(duration_s))
+    return StageValues(truth=flown, imu=imu(duration_s, rng),
+                       gps=gps(flown, rng, outage=outage),
+                       nav=nav(flown, rng, extra_names=extra_names), events=events(duration_s))
 
 
-def write_log(path: str | Path, f: Flight, *, seed: int = 0, **writer_options) -> None:
-    """Write a flight's log the way a run does: truth and events, IMU, GPS, nav, poses."""
-    with LogWriter(path, scenario_toml=f'name = "synthetic"\nseed = {seed}\n', seed=seed,
-                   epoch_utc=EPOCH_UTC, versions=package_versions(), **writer_options) as log:
+def write_log(path: str | Path, f: StageValues, *, seed: int = 0,
+              scenario_toml: str | None = None, versions: dict[str, str] | None = None,
+              poses: bool = True, **writer_options) -> None:
+    """Write the stage values' log the way a run does: truth and events, IMU, GPS, nav, poses
+    (unless ``poses`` is False), integrity. The scenario defaults to a synthetic one of
+    ``seed``, the versions to the installed packages'."""
+    toml = f'name = "synthetic"\nseed = {seed}\n' if scenario_toml is None else scenario_toml
+    with LogWriter(path, scenario_toml=toml, seed=seed, epoch_utc=f.truth.epoch_utc,
+                   versions=package_versions() if versions is None else versions,
+                   **writer_options) as log:
         log.write_truth(f.truth, truth_hz=f.truth_hz)
         log.write_events(f.events, outages=f.gps.outages)
-        log.write_imu(f.imu)
+        if f.imu is not None:
+            log.write_imu(f.imu)
         log.write_gps(f.gps)
-        error = log.write_nav(f.nav, f.truth, fix_lat_rad=FIX_LAT_RAD, fix_lon_rad=FIX_LON_RAD,
-                              inbound_course_rad=f.inbound_course_rad)
-        log.write_poses(f.truth, f.nav, truth_hz=f.truth_hz, fix_lat_rad=FIX_LAT_RAD,
-                        fix_lon_rad=FIX_LON_RAD)
+        error = log.write_nav(f.nav, f.truth, fix_lat_rad=f.fix_lat_rad,
+                              fix_lon_rad=f.fix_lon_rad, inbound_course_rad=f.inbound_course_rad)
+        if poses:
+            log.write_poses(f.truth, f.nav, truth_hz=f.truth_hz, fix_lat_rad=f.fix_lat_rad,
+                            fix_lon_rad=f.fix_lon_rad)
         log.write_integrity(integrity(f.nav, error), [])
 
 
@@ -173,3 +174,80 @@ def integrity(nav: NavSolution, error: ErrorTrack) -> IntegrityEpochs:
     cov[:, [0, 1, 2], [0, 1, 2]] = nav.sigma_r_n**2
     return integrity_epochs(nav.time_s, cov, error.horizontal_m, error.down_m,
                             integrity_risk=1e-7, hal_m=555.6, val_m=50.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class RacetrackLog:
+    """The written log, its hold window (s), its racetrack (m, 2) north/east m from the fix
+    sampled each second, and its height (m)."""
+
+    path: object
+    hold_entry_s: float
+    hold_exit_s: float
+    reference_ne_m: np.ndarray
+    alt_m: float
+
+
+def _appendix_b_nav(truth: Truth, north: np.ndarray, east: np.ndarray, fix_lat: float,
+                    fix_lon: float, entry: float, exit_: float, cycles: int) -> NavSolution:
+    """The truth with the Appendix B coast error (f1 = f2 = 1e-4) in the hold, decaying 20 s
+    after it; sigmas growing with the coast, biases converging from the start."""
+    t, v_n, q_nb = truth.time_s, truth.v_n, truth.q_nb
+    model = farrell1999.run(cycles, SPEED_KT, 1e-4, 1e-4, dt=truth.dt_s, tleg=LEG_S)
+    coast, after = (t > entry) & (t <= exit_), t > exit_
+    err_n, err_e = np.zeros_like(t), np.zeros_like(t)
+    err_n[coast] = np.interp(t[coast] - entry, model.time_s, model.error_north_m)
+    err_e[coast] = np.interp(t[coast] - entry, model.time_s, model.error_east_m)
+    decay = np.exp(-(t - exit_) / 20.0)
+    err_n = np.where(after, model.error_north_m[-1] * decay, err_n)
+    err_e = np.where(after, model.error_east_m[-1] * decay, err_e)
+    nav_lat, nav_lon = geodetic_offset(fix_lat, fix_lon, HOLD_ALT_M, north + err_n, east + err_e)
+    t_coast = np.clip(t - entry, 0.0, None) * coast
+    sigma_h = 2.0 + 4e-4 * t_coast**2
+    n = len(t)
+    converge = (1 - np.exp(-t / 200.0))[:, None]
+    return NavSolution(
+        time_s=t, lat_rad=nav_lat, lon_rad=nav_lon, alt_m=np.full_like(t, HOLD_ALT_M) + 0.5,
+        v_n=v_n, q_nb=q_nb, sigma_r_n=np.stack([sigma_h, 1.5 * sigma_h, 3 + 0 * t], axis=1),
+        sigma_v_n=np.full((n, 3), 0.05), sigma_att_n=np.full((n, 3), 1e-4),
+        gyro_bias=converge * np.array([1.0, -0.5, 0.2]) * DPH_TO_RPS,
+        sigma_gyro_bias=np.full((n, 3), 0.1 * DPH_TO_RPS),
+        accel_bias=converge * np.array([50.0, -30.0, 20.0]) * UG_TO_MPS2,
+        sigma_accel_bias=np.full((n, 3), 5 * UG_TO_MPS2), extra_states=np.zeros((n, 0)),
+        sigma_extra=np.zeros((n, 0)), extra_names=(), gps_used=(np.arange(n) % 10 == 0) & ~coast,
+        innovation_time_s=t[::10], innovation_std=np.zeros((len(t[::10]), 6)))
+
+
+def write_racetrack_log(path, *, cycles: int = 5, extra_events: tuple = ()) -> RacetrackLog:
+    """The racetrack hold's log (module docstring) about the default scenario's fix, its GPS
+    at 1 Hz outside the hold, without ``/imu``, poses or ROS channels."""
+    scenario = from_dict({"hold": {"cycles": cycles}})
+    hold = scenario.hold
+    fix_lat, fix_lon = hold.fix_lat_deg * DEG_TO_RAD, hold.fix_lon_deg * DEG_TO_RAD
+    entry, exit_ = APPROACH_S, APPROACH_S + cycles * 4 * LEG_S
+    truth, north, east = racetrack_hold(fix_lat, fix_lon, cycles, scenario.epoch_utc)
+    t = truth.time_s
+    gps_rows = np.flatnonzero((np.arange(len(t)) % 10 == 0) & ((t < entry) | (t > exit_)))
+    fixes = GpsFixes(time_s=t[gps_rows], lat_rad=truth.lat_rad[gps_rows],
+                     lon_rad=truth.lon_rad[gps_rows], alt_m=np.full(len(gps_rows), HOLD_ALT_M),
+                     v_n=truth.v_n[gps_rows], sigma_r_n=np.array([2.0, 2.0, 3.0]),
+                     sigma_v_n=np.full(3, 0.05), lever_arm_b=np.zeros(3),
+                     outages=np.array([[entry, exit_]]))
+    timeline = [FlightEvent(entry, "fix_crossing"), FlightEvent(entry, "entry:direct"),
+                FlightEvent(entry, "hold_entry")]
+    for k in range(4 * cycles):
+        timeline.append(FlightEvent(entry + k * LEG_S, f"segment:{k + 1}:"
+                                    + ("turn" if k % 2 == 0 else "straight")))
+    timeline += [FlightEvent(exit_, "hold_exit"), *extra_events]
+    values = StageValues(
+        truth=truth, imu=None, gps=fixes,
+        nav=_appendix_b_nav(truth, north, east, fix_lat, fix_lon, entry, exit_, cycles),
+        events=tuple(timeline), truth_hz=1.0 / truth.dt_s,
+        inbound_course_rad=hold.inbound_course_deg * DEG_TO_RAD, fix_lat_rad=fix_lat,
+        fix_lon_rad=fix_lon)
+    write_log(path, values, seed=scenario.seed, scenario_toml=to_toml(scenario),
+              versions={"test": "1"}, poses=False, imu_ros=False)
+    speed = truth.tas_mps[0]
+    ref_t = np.arange(0.0, 4 * LEG_S + truth.dt_s, 1.0)
+    ref_n, ref_e, _, _ = racetrack_ne_m(ref_t, speed, LEG_S)
+    return RacetrackLog(path, entry, exit_, np.stack([ref_n, ref_e], axis=1), HOLD_ALT_M)
