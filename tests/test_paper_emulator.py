@@ -49,6 +49,22 @@ ONE_TERM_RATIO = 10.0  # "the other component at least 10x smaller"
 STRAIGHT_MIN = 10.0  # M = 10 minutes after the turn
 
 
+@pytest.fixture(scope="module")
+def run_of(tmp_path_factory):
+    """``run_of(path)``: the scenario file's run and its log, each run once in this module
+    (the default scenario serves two tests)."""
+    runs = {}
+
+    def run(path: Path):
+        if path not in runs:
+            log = tmp_path_factory.mktemp(path.stem) / "run.mcap"
+            result = execute(scenario_io.load(path), log)
+            assert result.error is None
+            runs[path] = result, log
+        return runs[path]
+
+    return run
+
 
 def _model_kts(result) -> float:
     """The flown mean TAS in the hold, in the program's knots (so its speed is the flown m/s)."""
@@ -81,9 +97,8 @@ def test_default_scenario_is_the_papers_case():
                 assert getattr(mine, key) == getattr(ideal, key), f"imu.{sensor}.{key}"
 
 
-def test_default_five_cycles_within_15_percent_of_appendix_b_at_the_flown_tas(tmp_path):
-    result = execute(scenario_io.load(DEFAULT), tmp_path / "default.mcap")
-    assert result.error is None
+def test_default_five_cycles_within_15_percent_of_appendix_b_at_the_flown_tas(run_of):
+    result, _ = run_of(DEFAULT)
     model = farrell1999.run(5, _model_kts(result), F, F)
     want = np.array([model.error_north_m[-1], model.error_east_m[-1]])
     got = _end_ne(result)
@@ -114,10 +129,9 @@ def test_earth_rate_explains_the_excess_over_appendix_b_on_a_32_minute_coast(tmp
 
 
 @pytest.mark.parametrize("path", [DEFAULT, WIND_30_KT], ids=["still_air", "wind_30kt"])
-def test_linear_theory_on_the_flown_attitude_is_the_navigator(tmp_path, path):
-    result = execute(scenario_io.load(path), tmp_path / "run.mcap")
-    assert result.error is None
-    flog = load_log(tmp_path / "run.mcap")
+def test_linear_theory_on_the_flown_attitude_is_the_navigator(run_of, path):
+    result, log = run_of(path)
+    flog = load_log(log)
     got = _end_ne(result)
     linear = np.array(linear_errors.end_error_ne(linear_errors.propagate(flog, flog.coast_s)))
     ratio = got / linear
