@@ -22,7 +22,7 @@ run: $(STAMP)
 	$(VENV)/bin/imu-emulator run $(SCENARIO) --out $(OUT)
 
 test: $(STAMP)
-	$(VENV)/bin/pytest -q -m "not slow and not browser"
+	$(VENV)/bin/pytest -q -n auto -m "not slow and not browser"
 
 test-slow: $(STAMP)
 	$(VENV)/bin/pytest -q -m "slow"
