@@ -135,14 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     # the scenario checked first: a refusal costs the schema, not the flight's imports (JSBSim,
-    # numba and its cached kernels: about a second); run_scenario reads it again (a few ms)
+    # numba and its cached kernels: about a second)
     from imu_emulator import scenario
 
-    scenario.load(args.scenario, args.set)
+    s = scenario.load(args.scenario, args.set)
     from imu_emulator.run_command import run_scenario
 
-    return run_scenario(args.scenario, overrides=args.set, out_dir=args.out,
-                        progress=not args.quiet, rerun=args.rerun)
+    return run_scenario(s, out_dir=args.out, progress=not args.quiet, rerun=args.rerun)
 
 
 def _cmd_info(args: argparse.Namespace) -> int:

@@ -192,7 +192,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     ideal, imu_stream = IncrementStream(s.imu.rate_hz), MeasurementStream(
         model, stage_seed(s.seed, "imu"))
     imu_parts: list[ImuSamples] = []
-    imu_finite = True
+    imu_diverged_s: float | None = None  # the first non-finite IMU sample's time
     beside = NavBeside(s, assumed_sigmas(s))
 
     def record(rows: RowPart | None, events: tuple[FlightEvent, ...]) -> None:
@@ -208,12 +208,12 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
                 imu_parts.append(block)
             t_log = clock.lap("imu_s", t_imu, "imu")
             # logged as measured, up to the first block with a non-finite sample (a diverged
-            # IMU, which the whole record's check below turns into the run's end)
-            nonlocal imu_finite
-            imu_finite = imu_finite and (block is None or _first_non_finite_s(
-                block.time_s, [block.dtheta_b, block.dv_b]) is None)
-            if block is not None and imu_finite:
-                log.write_imu(block, model, more=True)
+            # IMU, which ends the run once the flight has)
+            nonlocal imu_diverged_s
+            if block is not None and imu_diverged_s is None:
+                imu_diverged_s = _first_non_finite_s(block.time_s, [block.dtheta_b, block.dv_b])
+                if imu_diverged_s is None:
+                    log.write_imu(block, model, more=True)
             t_nav = clock.lap("record_s", t_log, "imu_log")
             beside.add(part, block, tuple(flown_events))  # GPS, baro, the part before's nav
             start = clock.lap("nav_s", t_nav, "nav_beside")
@@ -242,7 +242,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
         return
     result.imu = imu = joined(imu_parts)
     stopping.check()
-    if _diverged(log, result, _first_non_finite_s(imu.time_s, [imu.dtheta_b, imu.dv_b])):
+    if _diverged(log, result, imu_diverged_s):
         return
 
     # the last part's navigation (the rest was done beside the flight)

@@ -1,8 +1,8 @@
-"""``imu-emulator run``: validate the scenario, lock its output name, start the flight, then
-the stages (:mod:`imu_emulator.run`), imported while the aircraft flies.
+"""``imu-emulator run``: lock the scenario's output name, start the flight, then the stages
+(:mod:`imu_emulator.run`), imported while the aircraft flies.
 
-This module imports only what starting the flight needs (the scenario, the output files, the
-flying process), so on a machine with a second core JSBSim's first step does not wait on the
+This module imports only what starting the flight needs (the output files, the flying
+process), so on a machine with a second core JSBSim's first step does not wait on the
 imports of the log writer, the IMU and navigation stages. A run that ends without an error
 replaces the previous log and summary; any other leaves them as they were and its own under the
 partial names (:mod:`.run_files`).
@@ -14,18 +14,17 @@ import sys
 from contextlib import nullcontext
 from pathlib import Path
 
-from imu_emulator import scenario as scenario_io
 from imu_emulator import stopping
 from imu_emulator.flying_process import FlyingProcess, concurrent
 from imu_emulator.run_files import RunFiles
+from imu_emulator.scenario_schema import Scenario
 
 
-def run_scenario(path: str, *, overrides: list[str], out_dir: str, progress: bool,
-                 rerun: str | None = None) -> int:
-    """Validate, take the output name's lock, run, write the summary, print the table; with
-    ``rerun`` write the Rerun recording of the log. Returns the exit status: 0, 1 for a fault
-    or a failed write, 128 + the signal for a stop (130, 143)."""
-    s = scenario_io.load(path, overrides)
+def run_scenario(s: Scenario, *, out_dir: str, progress: bool, rerun: str | None = None) -> int:
+    """Run a validated scenario (:func:`imu_emulator.scenario.load`): take the output name's
+    lock, run, write the summary, print the table; with ``rerun`` write the Rerun recording of
+    the log. Returns the exit status: 0, 1 for a fault or a failed write, 128 + the signal for a
+    stop (130, 143)."""
     files = RunFiles(Path(out_dir), s.name)
     files.out.mkdir(parents=True, exist_ok=True)
     reuse_freed_memory()

@@ -60,14 +60,15 @@ def integrity_thesis(out: Path) -> str:
     the 27-state run's HPL/HPE figure as ``docs/integrity_27states.png``."""
     from analysis.integrity import SERIES_NAME
     from analysis.report import write_report
+    from imu_emulator import scenario
     from imu_emulator.run_command import run_scenario
 
     rows = ["| filter (belief) | HPE at outage end | max HPL in coast | MI / HMI epochs in coast "
             "| coast availability (HPL <= HAL) |", "|---|---:|---:|---:|---:|"]
     for k, (label, overrides) in enumerate(THESIS.items()):
         name = f"thesis{k}"
-        run_scenario(str(ROOT / "scenarios" / "default.toml"), out_dir=str(out), progress=False,
-                     overrides=[f"name={name}", *overrides])
+        s = scenario.load(ROOT / "scenarios" / "default.toml", [f"name={name}", *overrides])
+        run_scenario(s, out_dir=str(out), progress=False)
         rows.append(thesis_row(label, json.loads((out / f"{name}.summary.json").read_text())))
         if overrides:
             write_report(out / f"{name}.mcap", out / name)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from imu_emulator import playback
+from imu_emulator import playback, scenario
 from imu_emulator.record.reader import load
 from imu_emulator.run_command import run_scenario
 from imu_emulator.units import DEG_TO_RAD
@@ -20,7 +20,7 @@ CROSS_TRACK_RMS_TOLERANCE_M = 0.01  # the log's 10 Hz truth rows vs the flight's
 
 @pytest.mark.slow
 def test_replay_of_the_default_hold(tmp_path, capsys):
-    assert run_scenario(str(DEFAULT_SCENARIO), overrides=[], out_dir=str(tmp_path),
+    assert run_scenario(scenario.load(DEFAULT_SCENARIO), out_dir=str(tmp_path),
                         progress=False) == 0
     log_path = tmp_path / "default.mcap"
     log = load(log_path)
