@@ -148,12 +148,13 @@ def _load(log_path: Path) -> Log:
 
 def _serve_until_interrupted(rrd: Path, *, web_port: int, grpc_port: int) -> None:
     process, url = serve_web(rrd, web_port=web_port, grpc_port=grpc_port)
-    print(f"Serving {rrd} with the Rerun web viewer on {WEB_HOST} only:\n  {url}\n"
-          "Ctrl-C stops it.")
     # SIGTERM (timeout, a batch scheduler, a container stop) ends the serving as Ctrl-C does,
-    # so the viewer child is stopped and the temporary recording removed
+    # so the viewer child is stopped and the temporary recording removed; both are caught
+    # before the line that says so is printed, so a Ctrl-C right after it is caught too
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
+        print(f"Serving {rrd} with the Rerun web viewer on {WEB_HOST} only:\n  {url}\n"
+              "Ctrl-C stops it.", flush=True)
         process.wait()
     except KeyboardInterrupt:
         pass
