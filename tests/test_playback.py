@@ -12,6 +12,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 import urllib.request
 from pathlib import Path
 
@@ -391,26 +392,63 @@ def test_web_viewer_refuses_a_taken_port(flight):
             playback.serve_web(rrd, web_port=port, grpc_port=port + 1 if port < 65535 else 1)
 
 
-def test_replay_web_serves_until_interrupted_and_cleans_up(flight, tmp_path):
-    written, _, _, _ = flight
-    ports = free_ports(2)
+def _serving_replay(log_path: Path, ports: list[int]) -> tuple[subprocess.Popen, list[str]]:
+    """``playback.replay(--web)`` in a process of its own, once it says it serves."""
     code = ("from imu_emulator import playback; "
-            f"print(playback.replay({str(written.path)!r}, web=True, web_port={ports[0]}, "
+            f"print(playback.replay({str(log_path)!r}, web=True, web_port={ports[0]}, "
             f"grpc_port={ports[1]}))")
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    while not lines or "Ctrl-C stops it." not in lines[-1]:
+        line = process.stdout.readline()
+        if not line:
+            process.kill()
+            pytest.fail("replay --web ended before serving:\n" + "".join(lines))
+        lines.append(line)
+    return process, lines
+
+
+def test_replay_web_serves_until_interrupted_and_cleans_up(flight):
+    written, _, _, _ = flight
+    ports = free_ports(2)
+    process, lines = _serving_replay(written.path, ports)
     try:
-        lines = []
-        while not lines or "Ctrl-C stops it." not in lines[-1]:
-            line = process.stdout.readline()
-            assert line, "replay --web ended before serving:\n" + "".join(lines)
-            lines.append(line)
         rrd = Path(lines[0].split()[1])
         assert rrd.exists() and f"http://127.0.0.1:{ports[0]}/?url=" in lines[1]
-        process.send_signal(signal.SIGINT)
+        process.send_signal(signal.SIGINT)  # at once: the line is printed once it is caught
         out, _ = process.communicate(timeout=30)
     finally:
         process.kill()
     assert process.returncode == 0 and out.strip() == "None", out
     assert not rrd.exists(), "the temporary .rrd was left behind"
     assert _listening_addresses(ports[0]) == set()
+
+
+def _children(pid: int) -> list[int]:
+    return [int(stat.parent.name) for stat in Path("/proc").glob("[0-9]*/stat")
+            if _stat_fields(stat)[1] == str(pid)]
+
+
+def _stat_fields(stat: Path) -> list[str]:
+    """(state, ppid) of /proc/PID/stat, [] once the process is gone."""
+    try:
+        return stat.read_text().rsplit(")", 1)[1].split()[:2]
+    except (OSError, IndexError):
+        return ["", ""]
+
+
+def test_a_replay_killed_outright_takes_its_viewer_server_with_it(flight):
+    written, _, _, _ = flight
+    process, _ = _serving_replay(written.path, free_ports(2))
+    try:
+        (server,) = _children(process.pid)
+        process.kill()  # SIGKILL: no handler of the replay runs
+        process.wait()
+        stat = Path(f"/proc/{server}/stat")
+        deadline = time.monotonic() + 20.0
+        while _stat_fields(stat)[0] not in ("", "Z", "X") and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _stat_fields(stat)[0] in ("", "Z", "X"), f"viewer server {server} still runs"
+    finally:
+        process.kill()
