@@ -11,10 +11,12 @@ are shared and noisy. Target: ratio <= 1.5.
 """
 
 import argparse
+import ctypes
 import time
 from pathlib import Path
 
 from imu_emulator import scenario, scenario_schema
+from imu_emulator.flight import native_steps
 from imu_emulator.flight.session import fly, prepare_flight
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
@@ -37,6 +39,18 @@ def bare(sc: scenario_schema.Scenario, steps: int) -> tuple[float, float]:
             run()
 
     wall, cpu, _ = timed(loop)
+    return wall, cpu
+
+
+def bare_native(sc: scenario_schema.Scenario, steps: int) -> tuple[float, float]:
+    """Wall and CPU seconds of ``steps`` FGFDMExec::Run() calls from C++ on the trimmed model
+    (the native stepping loop reading no property): JSBSim's own cost, no interpreter."""
+    fdm, _, _ = prepare_flight(sc)
+    exec_pointer, done = native_steps.exec_pointer(fdm), ctypes.c_long(0)
+    record_steps = native_steps.load().record_steps
+    wall, cpu, _ = timed(lambda: record_steps(exec_pointer, None, 0, steps, None,
+                                              ctypes.byref(done)))
+    assert done.value == steps
     return wall, cpu
 
 

@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_flight import DEFAULT, bare
+from bench_flight import DEFAULT, bare, bare_native
 
 from imu_emulator import scenario
 from imu_emulator.run import execute
@@ -51,7 +51,7 @@ def main() -> None:
     print(f"load average before:    {load_average()}")
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
-        run_s, bare_s, bare_cpu_s, flight_cpu_s = [], [], [], []
+        run_s, bare_s, bare_cpu_s, flight_cpu_s, native_s = [], [], [], [], []
         for _ in range(args.repeat):
             run_s.append(time_run(out))
             doc = json.loads((out / "default.summary.json").read_text())
@@ -60,6 +60,7 @@ def main() -> None:
             wall, cpu = bare(sc, steps)
             bare_s.append(wall)
             bare_cpu_s.append(cpu)
+            native_s.append(bare_native(sc, steps)[0])
         size_mb = (out / "default.mcap").stat().st_size / 1e6
         paths: dict[bool, list[float]] = {True: [], False: []}
         for _ in range(args.repeat if args.paths else 0):
@@ -76,7 +77,9 @@ def main() -> None:
     timeline = timing.pop("timeline")
     print(f"imu-emulator run {DEFAULT.name} ({doc['flight']['sim_time_s']:.0f} s simulated)")
     print(f"  whole process:        {best_run:6.2f} s wall (best of {args.repeat})")
+    loop = timing.pop("flight_loop", "?")
     print("  stages (last run):    " + ", ".join(f"{k} {v:.2f}" for k, v in timing.items()))
+    print(f"  stepping loop:        {loop}")
     print("  timeline (last run, s from the first JSBSim step):")
     for stage, (start, end) in timeline.items():
         print(f"    {stage:<10} {start:7.2f} .. {end:7.2f}")
@@ -91,6 +94,8 @@ def main() -> None:
           f"{min(flight_cpu_s) / min(bare_cpu_s):.2f} (best of each); the jsbsim span beyond "
           f"the flying CPU is time it waited for a core")
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
+    print(f"  bare Run() from C++:  {min(native_s):6.2f} s wall (JSBSim alone, no interpreter): "
+          f"ratio run / it {best_run / min(native_s):.2f}")
     if args.paths:
         piped, serial = min(paths[True]), min(paths[False])
         print(f"  execute() in-process: flight in its own process {piped:.2f} s, in turn "

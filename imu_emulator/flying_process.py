@@ -19,7 +19,6 @@ parent leaves early (a failed write) the child is killed.
 
 from __future__ import annotations
 
-import ctypes
 import math
 import os
 import queue
@@ -34,12 +33,12 @@ from multiprocessing.connection import Connection, Pipe
 from imu_emulator import stopping
 from imu_emulator.flight.session import Flown, RowPart, fly_rows
 from imu_emulator.flight.truth import FlightEvent
+from imu_emulator.parent_death import ending_with_this_process
 from imu_emulator.progress import Stage, shown
 from imu_emulator.scenario_schema import Scenario
 
 Stream = Callable[[RowPart | None, tuple[FlightEvent, ...]], None]
 POLL_S = 0.05  # how often the waiting parent looks for a noted signal
-PR_SET_PDEATHSIG = 1  # prctl(2)
 
 
 def fly_with_bar(scenario: Scenario, progress: bool, stream: Stream) -> Flown:
@@ -68,12 +67,12 @@ class FlyingProcess:
 
     def __init__(self, scenario: Scenario, progress: bool) -> None:
         reader, writer = Pipe(duplex=False)
-        parent = os.getpid()
+        end_with_parent = ending_with_this_process(signal.SIGKILL)
         self.started_s = time.monotonic()  # (the run's timeline)
         self.pid = os.fork()
         if self.pid == 0:  # the child: never returns
             reader.close()
-            _fly_and_exit(scenario, progress, writer, parent)
+            _fly_and_exit(scenario, progress, writer, end_with_parent)
         writer.close()
         self._reader = reader
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
@@ -110,13 +109,11 @@ class FlyingProcess:
         self.close()
 
 
-def _fly_and_exit(scenario: Scenario, progress: bool, writer: Connection, parent: int) -> None:
+def _fly_and_exit(scenario: Scenario, progress: bool, writer: Connection,
+                  end_with_parent: Callable[[], None]) -> None:
     status = 0
     try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-        if os.getppid() != parent:  # the parent died before prctl
-            os._exit(1)
+        end_with_parent()
         flown = fly_with_bar(scenario, progress,
                              lambda rows, events: writer.send(("part", rows, events)))
         writer.send(("done", flown))

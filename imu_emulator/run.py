@@ -77,6 +77,7 @@ class RunResult:
     write_failure: str | None = None
     timing: dict = field(default_factory=dict)
     timeline: dict = field(default_factory=dict)
+    flight_loop: str | None = None  # the loop that stepped JSBSim (TruthRecorder.loop)
 
 
 class _Clock:
@@ -228,6 +229,7 @@ def _run_stages(s: Scenario, log: LogWriter, result: RunResult, clock: _Clock,
     else:
         flown = fly_with_bar(s, progress, record)
     clock.flight(flown, since=t if flying is None else flying.started_s)
+    result.flight_loop = flown.loop
     t = clock.lap("jsbsim_s", t)
     if flying is None:  # logged, measured, navigated while flying, in turn with JSBSim
         result.timing["jsbsim_s"] -= sum(result.timing.get(key, 0.0)
@@ -354,7 +356,7 @@ def summary(result: RunResult) -> dict:
         "nav": nav_summary(result),
         "integrity": integrity_summary(result),
         "timing": {**{k: round(v, 4) for k, v in result.timing.items()},
-                   "timeline": result.timeline},
+                   "flight_loop": result.flight_loop, "timeline": result.timeline},
     }
 
 

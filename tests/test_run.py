@@ -35,6 +35,7 @@ def test_run_writes_log_and_summary_with_contract_blocks(short_run):
     doc = json.loads((short_run / "short.summary.json").read_text())
     assert doc["nav"].keys() >= NAV_KEYS
     assert doc["timing"].keys() >= TIMING_KEYS
+    assert doc["timing"]["flight_loop"] == "native"  # built by make install
     assert doc["flight"]["cycles_flown"] == 1
     assert doc["error"] is None
     log = load(short_run / "short.mcap")

@@ -49,6 +49,7 @@ two drift 1.2 m; AB2 keeps the truth a second-order solution of the continuous d
 """
 
 import array
+import ctypes
 import math
 import os
 import struct
@@ -63,6 +64,7 @@ import numpy as np
 from imu_emulator.aircraft_settings import AUTOPILOT_XML, AircraftSettings
 from imu_emulator.errors import FlightError
 from imu_emulator.flight._kernels import truth_frames
+from imu_emulator.flight.native_steps import NativeLoopError, NativeSteps
 from imu_emulator.flight.truth import Truth
 from imu_emulator.units import FT_TO_M, RAD_TO_DEG
 
@@ -261,29 +263,46 @@ class TruthRecorder:
     """Records :data:`FAST_PROPERTIES` before each ``run()`` and :data:`SLOW_PROPERTIES` once per
     :meth:`advance`.
 
-    A fast row is packed as doubles into a preallocated ``bytearray`` by one
-    ``struct.pack_into`` call a step: 0.5 us a step less than ``array.extend(map(...))``,
-    which appends item by item (measured, jsbsim 1.3.3 on this machine). The buffer is sized
-    for ``expected_rows`` and doubles when a flight outlasts it.
+    The steps and their reads run in C++ (:mod:`imu_emulator.flight.native_steps`) where that
+    loop is built and checked, else in Python: there one ``struct.pack_into`` a step writes
+    the row, 0.5 us a step less than appending item by item (measured, jsbsim 1.3.3 on this
+    machine). Both write the same doubles into one table, sized for ``expected_rows`` and
+    doubled when a flight outlasts it. ``loop`` says which runs (``native``, or ``python``
+    and why); ``native=False`` asks for the Python loop.
     """
 
-    def __init__(self, fdm: jsbsim.FGFDMExec, expected_rows: int = 0) -> None:
+    def __init__(self, fdm: jsbsim.FGFDMExec, expected_rows: int = 0, *,
+                 native: bool = True) -> None:
         self._fast_nodes = property_nodes(fdm, FAST_PROPERTIES)
         self._slow_nodes = property_nodes(fdm, SLOW_PROPERTIES)
         self._run = fdm.run
         self._row = struct.Struct(f"{len(FAST_PROPERTIES)}d")
-        self._fast = bytearray(self._row.size * max(expected_rows, 1))
-        self._fast_end = 0  # bytes recorded
         self._slow = array.array("d")
+        self._native: NativeSteps | None = None
+        self.loop = "python (asked for)"
+        if native:
+            try:
+                self._native = NativeSteps(fdm, FAST_PROPERTIES, self._fast_nodes)
+                self.loop = "native"
+            except NativeLoopError as exc:
+                self.loop = f"python ({exc})"
+        # rows recorded; the native loop counts them in place
+        self._rows = self._native.recorded if self._native is not None else ctypes.c_long(0)
+        self._fast = np.empty((0, len(FAST_PROPERTIES)))
+        self._grow_to(max(expected_rows, 1))
+
+    def _grow_to(self, capacity: int) -> None:
+        grown = np.empty((capacity, len(FAST_PROPERTIES)))
+        grown[:self.rows()] = self._fast[:self.rows()]
+        self._fast, self._fast_bytes = grown, memoryview(grown).cast("B")
 
     def _sample_slow(self) -> None:
         self._slow.append(float(self.rows()))
         self._slow.extend(map(jsbsim.FGPropertyNode.get_double_value, self._slow_nodes))
 
     def _reserve(self, rows: int) -> None:
-        missing = self._fast_end + rows * self._row.size - len(self._fast)
-        if missing > 0:
-            self._fast.extend(bytes(max(missing, len(self._fast))))
+        if self.rows() + rows > self._fast.shape[0]:
+            self._grow_to(max(self.rows() + rows, 2 * self._fast.shape[0]))
 
     def advance(self, steps: int) -> None:
         """Record the slow columns, then ``steps`` times: record the fast ones, run one step.
@@ -293,36 +312,39 @@ class TruthRecorder:
         """
         self._sample_slow()
         self._reserve(steps)
+        if self._native is not None:
+            self._native.record(self._fast, steps)
+            return
         size = self._row.size
-        pack, buf, get, nodes, run = (self._row.pack_into, self._fast,
+        pack, buf, get, nodes, run = (self._row.pack_into, self._fast_bytes,
                                       jsbsim.FGPropertyNode.get_double_value, self._fast_nodes,
                                       self._run)
-        offset = self._fast_end - size
+        first = self.rows() * size
+        offset = first - size
         try:
-            for offset in range(self._fast_end, self._fast_end + steps * size, size):
+            for offset in range(first, first + steps * size, size):
                 pack(buf, offset, *map(get, nodes))
                 run()
         finally:
-            self._fast_end = offset + size
+            self._rows.value = offset // size + 1
 
     def finish(self) -> None:
         """Record the current state as the last row (no step)."""
         self._sample_slow()
         self._reserve(1)
-        self._row.pack_into(self._fast, self._fast_end,
-                            *map(jsbsim.FGPropertyNode.get_double_value, self._fast_nodes))
-        self._fast_end += self._row.size
+        self._fast[self.rows()] = [node.get_double_value() for node in self._fast_nodes]
+        self._rows.value += 1
 
     def rows(self) -> int:
-        return self._fast_end // self._row.size
+        return self._rows.value
 
     def tables(self) -> tuple[np.ndarray, np.ndarray]:
         """(rows, 16) fast columns and (samples, 5) slow ones led by their row index,
         read-only views of the buffers: drop them before the next :meth:`advance`, which may
         grow the buffers."""
-        fast = np.frombuffer(self._fast, dtype=float, count=self._fast_end // 8)
+        fast = self._fast[:self.rows()]
         fast.flags.writeable = False
-        return (fast.reshape(-1, len(FAST_PROPERTIES)),
+        return (fast,
                 np.frombuffer(self._slow, dtype=float).reshape(-1, 1 + len(SLOW_PROPERTIES)))
 
 

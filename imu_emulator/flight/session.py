@@ -274,6 +274,8 @@ class Flown:
     rows : recorded rows handed over.
     first_step_s, last_step_s : ``time.monotonic()`` at the first JSBSim step and after the
         last (the run's timeline; NaN if JSBSim never stepped).
+    loop : which stepping loop flew (:attr:`TruthRecorder.loop`: ``native``, or ``python``
+        and why).
     """
 
     events: tuple[FlightEvent, ...]
@@ -284,6 +286,7 @@ class Flown:
     rows: int
     first_step_s: float
     last_step_s: float
+    loop: str
 
 
 def fly(scenario: Scenario, progress: Callable[[float, float], None] | None = None,
@@ -381,4 +384,4 @@ def fly_rows(scenario: Scenario, progress: Callable[[float, float], None] | None
     hand_over(last, errors)
     return Flown(events=(*lnav.events, *errors), hold=plan.hold, error=error, path=plan.path,
                  vertical=vnav.profile if vnav is not None else None, rows=parts.rows,
-                 first_step_s=first_step_s, last_step_s=last_step_s)
+                 first_step_s=first_step_s, last_step_s=last_step_s, loop=recorder.loop)

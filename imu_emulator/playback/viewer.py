@@ -5,7 +5,6 @@ The web viewer and its gRPC server are the Rerun executable shipped in rerun-sdk
 (``rerun --serve-web --bind 127.0.0.1 ...``); the native viewer needs a display.
 """
 
-import ctypes
 import importlib.util
 import json
 import os
@@ -21,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from imu_emulator.errors import ImuEmulatorError
+from imu_emulator.parent_death import ending_with_this_process
 from imu_emulator.record.reader import Log, PartialLogError, load
 
 from .blueprint import default_blueprint, map_zoom
@@ -93,22 +93,6 @@ def _check_port_free(port: int, what: str) -> None:
                                    "another") from None
 
 
-_PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent thread ends
-
-
-def _ended_with(parent_pid: int):
-    """For ``preexec_fn``: the viewer server gets SIGTERM when this process ends, however it
-    ends (a SIGKILL included), so no server outlives the replay that started it."""
-    prctl = ctypes.CDLL(None, use_errno=True).prctl  # resolved before the fork
-
-    def set_parent_death_signal() -> None:
-        prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
-        if os.getppid() != parent_pid:  # the parent ended before the call
-            os._exit(1)
-
-    return set_parent_death_signal
-
-
 def serve_web(rrd_path: str | Path, *, web_port: int = 9090, grpc_port: int = 9876,
               log_file: Path | None = None) -> tuple[subprocess.Popen, str]:
     """Serve an ``.rrd`` with the Rerun web viewer, both servers bound to 127.0.0.1 only.
@@ -129,7 +113,8 @@ def serve_web(rrd_path: str | Path, *, web_port: int = 9090, grpc_port: int = 98
     command = [str(binary), "--serve-web", "--bind", WEB_HOST, "--web-viewer-port",
                str(web_port), "--port", str(grpc_port), str(rrd_path)]
     options = {"stderr": subprocess.STDOUT, "stdin": subprocess.DEVNULL,
-               "preexec_fn": _ended_with(os.getpid())}
+               # no server outlives the replay that started it, however the replay ends
+               "preexec_fn": ending_with_this_process(signal.SIGTERM)}
     if log_file is None:
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, **options)
     else:
