@@ -17,7 +17,8 @@ from pathlib import Path
 
 from imu_emulator import scenario, scenario_schema
 from imu_emulator.flight import native_steps
-from imu_emulator.flight.session import fly, prepare_flight
+from imu_emulator.flight.flying import prepare_flight
+from imu_emulator.flight.session import fly
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "default.toml"
 

@@ -1,173 +1,53 @@
-"""WGS-84 Earth: constants, radii of curvature, normal gravity, frame conversions.
+"""WGS-84 Earth compiled: the equations of :mod:`imu_emulator.wgs84` as numba functions,
+elementwise on scalars (inside kernels) or equally shaped arrays (from Python), each calling the
+others compiled; with wgs84's constants and array helpers, so a kernel needs one module.
 
-Every function is numba-compiled and elementwise: it takes scalars (inside kernels) or equally
-shaped arrays (from Python) and returns components as a tuple, so one implementation serves
-both the per-sample kernels and the vectorised Python code.
-
-References: Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Navigation
-Systems*, 2nd ed. (2013), ch. 2; NIMA TR8350.2 (WGS-84) ch. 3-4.
+Each function is wgs84's code rebound to this module's globals before numba compiles it: the
+functions it calls (``radii_of_curvature`` inside ``geodetic_to_ecef``, ...) then resolve to
+the compiled ones here rather than to wgs84's Python functions, which numba cannot type.
 """
 
-from collections.abc import Iterator
-from contextlib import contextmanager
+import types
 
-import numpy as np
+import numpy as np  # noqa: F401 (the equations' globals)
 from numba import njit
 
-A_M = 6378137.0  # semi-major axis
-F = 1.0 / 298.257223563  # flattening
-B_M = A_M * (1.0 - F)  # semi-minor axis
-E2 = F * (2.0 - F)  # first eccentricity squared
-OMEGA_IE = 7.292115e-5  # Earth rotation rate, rad/s
-GM = 3.986004418e14  # m^3/s^2
-GAMMA_E = 9.7803253359  # normal gravity at the equator, m/s^2
-GAMMA_P = 9.8321849378  # normal gravity at the poles, m/s^2
-K_SOMIGLIANA = B_M * GAMMA_P / (A_M * GAMMA_E) - 1.0
-M_GRAV = OMEGA_IE**2 * A_M**2 * B_M / GM  # TR8350.2 'm'
-R_MEAN_M = 6371008.8  # IUGG mean radius (Schuler-period checks only)
-J2 = 1.08262982e-3  # second zonal harmonic, the value JSBSim's gravity-model 1 uses (FGInertial)
+from imu_emulator import wgs84
+from imu_emulator.wgs84 import (
+    A_M,
+    B_M,
+    E2,
+    GAMMA_E,
+    GAMMA_P,
+    GM,
+    J2,
+    K_SOMIGLIANA,
+    M_GRAV,
+    OMEGA_IE,
+    R_MEAN_M,
+    C_en,
+    F,
+    stack3,
+)
 
 
-@njit(cache=True)
-def radii_of_curvature(lat_rad):
-    """Meridian (north) and transverse (east) radii R_N, R_E in m. Groves eq. (2.105), (2.106)."""
-    s2 = np.sin(lat_rad) ** 2
-    den = 1.0 - E2 * s2
-    r_n = A_M * (1.0 - E2) / den**1.5
-    r_e = A_M / np.sqrt(den)
-    return r_n, r_e
+def _compiled(equation: types.FunctionType):
+    rebound = types.FunctionType(equation.__code__, globals(), equation.__name__)
+    rebound.__doc__ = equation.__doc__
+    return njit(cache=True)(rebound)
 
 
-@njit(cache=True)
-def gravity_n(lat_rad, alt_m):
-    """Normal gravity vector (north, east, down) in m/s^2 at geodetic latitude and height.
+radii_of_curvature = _compiled(wgs84.radii_of_curvature)
+radii_from_sin_lat = _compiled(wgs84.radii_from_sin_lat)
+gravity_n = _compiled(wgs84.gravity_n)
+gravity_j2_n = _compiled(wgs84.gravity_j2_n)
+gravity_j2_n_trig = _compiled(wgs84.gravity_j2_n_trig)
+geodetic_to_ecef = _compiled(wgs84.geodetic_to_ecef)
+ecef_to_geodetic = _compiled(wgs84.ecef_to_geodetic)
+earth_rate_n = _compiled(wgs84.earth_rate_n)
+transport_rate_n = _compiled(wgs84.transport_rate_n)
 
-    Somigliana on the ellipsoid, Groves eq. (2.134), with the height terms of eq. (2.139)
-    and the small north component of eq. (2.140).
-    """
-    s2 = np.sin(lat_rad) ** 2
-    g0 = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
-    down = g0 * (
-        1.0 - 2.0 / A_M * (1.0 + F + M_GRAV - 2.0 * F * s2) * alt_m + 3.0 * alt_m**2 / A_M**2
-    )
-    north = -8.08e-9 * alt_m * np.sin(2.0 * lat_rad)
-    return north, 0.0 * down, down
-
-
-@njit(cache=True)
-def radii_from_sin_lat(sin_lat):
-    """R_N, R_E in m from sin(latitude) (Groves eqs. 2.105, 2.106), for kernels that already
-    hold the sine; same values as :func:`radii_of_curvature` to rounding."""
-    den = 1.0 - E2 * sin_lat * sin_lat
-    sq = np.sqrt(den)
-    return A_M * (1.0 - E2) / (den * sq), A_M / sq
-
-
-@njit(cache=True)
-def gravity_j2_n(lat_rad, alt_m):
-    """Gravity (gravitation + centrifugal) of the J2 Earth, (north, east, down) in m/s^2.
-
-    The model JSBSim integrates with ``simulation/gravity-model = 1``; it differs from the
-    Somigliana normal gravity by up to ~6e-5 m/s^2 (a 6-urad deflection of the vertical), which
-    is why a navigator flying JSBSim's world uses this one. Groves eq. (2.142) for the
-    gravitation in ECEF, eq. (2.133) for the centrifugal term, resolved in NED at longitude 0
-    (the field is axisymmetric).
-    """
-    sl, cl = np.sin(lat_rad), np.cos(lat_rad)
-    _, r_e = radii_from_sin_lat(sl)
-    return gravity_j2_n_trig(sl, cl, r_e, alt_m)
-
-
-@njit(cache=True)
-def gravity_j2_n_trig(sin_lat, cos_lat, r_e, alt_m):
-    """:func:`gravity_j2_n` from sin and cos of the latitude and the transverse radius R_E
-    (for kernels that already hold them)."""
-    x = (r_e + alt_m) * cos_lat
-    z = ((1.0 - E2) * r_e + alt_m) * sin_lat
-    r2 = x * x + z * z
-    r = np.sqrt(r2)
-    k = 1.5 * J2 * A_M * A_M / r2
-    zr = 5.0 * z * z / r2
-    gm_r3 = GM / (r2 * r)
-    g_x = -gm_r3 * x * (1.0 + k * (1.0 - zr)) + OMEGA_IE**2 * x
-    g_z = -gm_r3 * z * (1.0 + k * (3.0 - zr))
-    return -sin_lat * g_x + cos_lat * g_z, 0.0 * g_x, -cos_lat * g_x - sin_lat * g_z
-
-
-@njit(cache=True)
-def geodetic_to_ecef(lat_rad, lon_rad, alt_m):
-    """ECEF position (x, y, z) in m. Groves eq. (2.112)."""
-    _, r_e = radii_of_curvature(lat_rad)
-    cl = np.cos(lat_rad)
-    x = (r_e + alt_m) * cl * np.cos(lon_rad)
-    y = (r_e + alt_m) * cl * np.sin(lon_rad)
-    z = ((1.0 - E2) * r_e + alt_m) * np.sin(lat_rad)
-    return x, y, z
-
-
-@njit(cache=True)
-def ecef_to_geodetic(x, y, z):
-    """Geodetic latitude, longitude (rad) and height (m) from ECEF, by Newton iteration on the
-    latitude (converges to < 1e-12 rad in 4 passes for aircraft heights)."""
-    p = np.sqrt(x * x + y * y)
-    lon = np.arctan2(y, x)
-    lat = np.arctan2(z, p * (1.0 - E2))
-    for _ in range(5):
-        _, r_e = radii_of_curvature(lat)
-        alt = p / np.cos(lat) - r_e
-        lat = np.arctan2(z, p * (1.0 - E2 * r_e / (r_e + alt)))
-    _, r_e = radii_of_curvature(lat)
-    alt = p / np.cos(lat) - r_e
-    return lat, lon, alt
-
-
-@njit(cache=True)
-def earth_rate_n(lat_rad):
-    """Earth rotation rate w_ie_n (north, east, down) in rad/s. Groves eq. (2.123)."""
-    return OMEGA_IE * np.cos(lat_rad), 0.0 * lat_rad, -OMEGA_IE * np.sin(lat_rad)
-
-
-@njit(cache=True)
-def transport_rate_n(lat_rad, alt_m, v_north, v_east):
-    """Transport rate w_en_n (north, east, down) in rad/s. Groves eq. (5.44)."""
-    r_n, r_e = radii_of_curvature(lat_rad)
-    return (
-        v_east / (r_e + alt_m),
-        -v_north / (r_n + alt_m),
-        -v_east * np.tan(lat_rad) / (r_e + alt_m),
-    )
-
-
-def C_en(lat_rad: np.ndarray, lon_rad: np.ndarray) -> np.ndarray:
-    """DCM from NED to ECEF, shape (..., 3, 3). Groves eq. (2.150) transposed."""
-    sl, cl = np.sin(lat_rad), np.cos(lat_rad)
-    so, co = np.sin(lon_rad), np.cos(lon_rad)
-    return np.stack(
-        [
-            np.stack([-sl * co, -so, -cl * co], axis=-1),
-            np.stack([-sl * so, co, -cl * so], axis=-1),
-            np.stack([cl, 0.0 * cl, -sl], axis=-1),
-        ],
-        axis=-2,
-    )
-
-
-def stack3(components: tuple) -> np.ndarray:
-    """Stack a (north, east, down)-style component tuple into an (..., 3) array."""
-    return np.stack(np.broadcast_arrays(*components), axis=-1)
-
-
-@contextmanager
-def interpreted() -> Iterator[None]:
-    """Inside the block, this module's compiled functions are their Python bodies (numba's
-    ``py_func``), calling one another as Python: for the flight's few scalar calls before and
-    around JSBSim, which then start no JIT runtime (its first dispatch costs 0.5-1 s:
-    runtime initialisation and cache loads, measured). Main thread only; the kernels of other
-    modules keep the compiled functions they were built with."""
-    module = globals()
-    compiled = {name: f for name, f in module.items() if hasattr(f, "py_func")}
-    module.update({name: f.py_func for name, f in compiled.items()})
-    try:
-        yield
-    finally:
-        module.update(compiled)
+__all__ = ["A_M", "B_M", "E2", "F", "GAMMA_E", "GAMMA_P", "GM", "J2", "K_SOMIGLIANA", "M_GRAV",
+           "OMEGA_IE", "R_MEAN_M", "C_en", "stack3", "radii_of_curvature", "radii_from_sin_lat",
+           "gravity_n", "gravity_j2_n", "gravity_j2_n_trig", "geodetic_to_ecef",
+           "ecef_to_geodetic", "earth_rate_n", "transport_rate_n"]

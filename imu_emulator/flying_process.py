@@ -1,9 +1,9 @@
 """The flight in a process of its own, so the run's other stages work while JSBSim flies.
 
-:class:`FlyingProcess` forks; the child flies (:func:`~imu_emulator.flight.session.fly_rows`:
+:class:`FlyingProcess` forks; the child flies (:func:`~imu_emulator.flight.flying.fly_rows`:
 no numba there) and sends each part of recorded rows, with its events, over a pipe; the parent
 hands them to the same ``stream`` callback the in-process flight calls, then gets the
-:class:`~imu_emulator.flight.session.Flown`. The parent's log, truth assembly and later
+:class:`~imu_emulator.flight.flying.Flown`. The parent's log, truth assembly and later
 stages run on the other core meanwhile, and the child's rows are the same numbers the
 in-process flight records, so the log is the same byte for byte. A thread of the parent takes
 the parts in as they come, so the child never waits on the parent (busy importing what the
@@ -31,7 +31,7 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection, Pipe
 
 from imu_emulator import stopping
-from imu_emulator.flight.session import Flown, RowPart, fly_rows
+from imu_emulator.flight.flying import Flown, RowPart, fly_rows
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.parent_death import ending_with_this_process
 from imu_emulator.progress import Stage, shown

@@ -16,7 +16,7 @@ from collections import deque
 
 import numpy as np
 
-from imu_emulator.flight.fdm import join_truth
+from imu_emulator.flight.session import join_truth
 from imu_emulator.flight.truth import FlightEvent, Truth
 from imu_emulator.gps import GpsFixes, GpsStream
 from imu_emulator.imu import ImuSamples

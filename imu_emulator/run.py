@@ -1,7 +1,7 @@
 """One flight test end to end: fly, emulate the IMU, navigate, and log as each stage goes.
 
 The log is opened before JSBSim starts; the flight is written part by part while JSBSim flies
-(:data:`imu_emulator.flight.session.STREAM_S`), from a process of its own on a machine with a
+(:data:`imu_emulator.flight.flying.STREAM_S`), from a process of its own on a machine with a
 second core (:mod:`imu_emulator.flying_process`); the IMU, the GPS fixes, the baro readings and
 the navigation computed part by part beside it (:mod:`imu_emulator.nav_beside`, one part
 behind), so after the last JSBSim step only the last part's navigation, the integrity epochs and
@@ -32,7 +32,8 @@ from imu_emulator.containment import containment_rows, segment_containment
 from imu_emulator.errors import LogWriteError
 from imu_emulator.flight.approach import approach_path_ne
 from imu_emulator.flight.flown import Flight
-from imu_emulator.flight.session import Flown, RowPart, TruthAssembly
+from imu_emulator.flight.flying import Flown, RowPart
+from imu_emulator.flight.session import TruthAssembly
 from imu_emulator.flight.summary import flight_summary
 from imu_emulator.flight.truth import FlightEvent
 from imu_emulator.flying_process import FlyingProcess, fly_with_bar

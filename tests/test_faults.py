@@ -26,7 +26,7 @@ from mcap.records import Footer
 from mcap.stream_reader import StreamReader
 
 from imu_emulator import scenario as scenario_io
-from imu_emulator.flight.session import STREAM_S
+from imu_emulator.flight.flying import STREAM_S
 from imu_emulator.record import PartialLogError, epoch_ns, load
 from imu_emulator.record.container import scan
 
@@ -190,7 +190,7 @@ def signal_after_flight(proc: subprocess.Popen, out: Path) -> None:
 @pytest.mark.parametrize("signum, status, reason", [
     (signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
 @pytest.mark.parametrize("when, sets", [
-    (signal_early, SHORT), (signal_mid_flight, SHORT), (signal_after_flight, SLOW_NAV)],
+    (signal_early, SHORT), (signal_mid_flight, TWO_CYCLES), (signal_after_flight, SLOW_NAV)],
     ids=["early", "mid_flight", "after_flight"])
 def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
         out, good, signum, status, reason, when, sets):
@@ -210,7 +210,9 @@ def test_a_signal_closes_the_log_writes_the_summary_and_keeps_the_good_log(
         time_s = log.truth_state.time_s
         assert len(time_s) >= 1 and time_s[0] == 0.0 and time_s[-1] < STREAM_S
     if when is signal_mid_flight:
-        assert 0.0 < log.truth_state.time_s[-1] < 270.0
+        # the flight flies on while its first part reaches the disk and the signal its process
+        # (JSBSim at 300-600x real time), but it stops inside the two-cycle hold
+        assert log.truth_state.time_s[-1] > 0.0
         assert not any(e.message == "hold_exit" for e in log.events)
     if when is signal_after_flight:  # the whole flight is in the log, four cycles
         assert log.truth_state.time_s[-1] == pytest.approx(990.2, abs=0.2)

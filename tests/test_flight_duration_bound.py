@@ -5,8 +5,9 @@ import pytest
 
 from imu_emulator import scenario, scenario_schema
 from imu_emulator.aircraft_settings import bank_margin_rad, load_settings
+from imu_emulator.flight.flying import prepare_flight
 from imu_emulator.flight.plan import DURATION_MARGIN, duration_bound_s, isa_tas_mps
-from imu_emulator.flight.session import fly, prepare_flight
+from imu_emulator.flight.session import fly
 from imu_emulator.units import FT_TO_M, KT_TO_MPS
 
 SHORT = {"hold": {"cycles": 1}, "approach": {"minutes_to_fix": 0.5}}

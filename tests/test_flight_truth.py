@@ -23,8 +23,9 @@ import pytest
 from numba import njit
 
 from imu_emulator import scenario
-from imu_emulator.flight.fdm import TruthRecorder, assemble_truth
-from imu_emulator.flight.session import TruthAssembly, _RowParts, fly, prepare_flight
+from imu_emulator.flight.fdm import TruthRecorder
+from imu_emulator.flight.flying import _RowParts, prepare_flight
+from imu_emulator.flight.session import TruthAssembly, assemble_truth, fly
 from imu_emulator.flight.truth import Truth
 from imu_emulator.rotations import (
     quat_conjugate,

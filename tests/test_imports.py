@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-HEAVY = ("jsbsim", "imu_emulator.flight.session", "imu_emulator.flight.fdm")
+HEAVY = ("jsbsim", "imu_emulator.flight.flying", "imu_emulator.flight.session",
+         "imu_emulator.flight.fdm")
 
 
 @pytest.mark.parametrize("module", ["imu_emulator.scenario", "imu_emulator.record", "analysis",
@@ -24,7 +25,7 @@ def test_importing_leaves_jsbsim_and_the_flight_loop_unloaded(module):
 
 def test_the_flight_stage_does_load_jsbsim():
     """The check above can fail: importing the flying loop does bring JSBSim in."""
-    code = "import sys, imu_emulator.flight.session\nprint('jsbsim' in sys.modules)"
+    code = "import sys, imu_emulator.flight.flying\nprint('jsbsim' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "True"

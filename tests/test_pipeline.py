@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from support.processes import children
 
 from imu_emulator import scenario as scenario_io
 from imu_emulator.errors import FlightError
-from imu_emulator.flight.session import STREAM_S
+from imu_emulator.flight.flying import STREAM_S
 from imu_emulator.flight.truth import Truth
 from imu_emulator.gps import make_fixes
 from imu_emulator.imu import ImuModel, ideal_increments, measure
@@ -93,21 +94,17 @@ def test_the_timeline_shows_the_log_written_while_jsbsim_flies(both):
             assert "flight_cpu_s" not in result.timing
 
 
-def test_the_flying_side_starts_no_numba(tmp_path):
-    """fly_rows in a fresh interpreter: afterwards no numba function of the package has been
-    compiled or loaded from the cache."""
+def test_the_flying_side_imports_no_numba(tmp_path):
+    """fly_rows in a fresh interpreter: the flight flown, numba was never imported (its import
+    alone is 0.25-0.4 s before the first step)."""
     script = """
 import sys
-from numba.core.registry import CPUDispatcher
 from imu_emulator import scenario
-from imu_emulator.flight.session import fly_rows
+from imu_emulator.flight.flying import fly_rows
 s = scenario.load(sys.argv[1], ["hold.cycles=1", "approach.minutes_to_fix=0.5"])
 flown = fly_rows(s, None, lambda rows, events: None)
 assert flown.error is None and flown.rows > 50_000, flown
-used = sorted({f"{name}.{k}" for name, m in list(sys.modules.items())
-               if name.startswith("imu_emulator") for k, v in vars(m).items()
-               if isinstance(v, CPUDispatcher) and v.signatures})
-print(used)
+print(sorted(m for m in sys.modules if m.split(".")[0] in ("numba", "llvmlite", "scipy")))
 """
     done = subprocess.run([sys.executable, "-c", script, str(DEFAULT)], capture_output=True,
                           text=True, timeout=300, check=False)
@@ -115,25 +112,12 @@ print(used)
     assert done.stdout.strip() == "[]"
 
 
-def children() -> set[int]:
-    """This process's children, zombies included (/proc/<pid>/stat: pid (comm) state ppid)."""
-    found = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields_ = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:  # gone meanwhile
-            continue
-        if int(fields_[1]) == os.getpid():
-            found.add(int(stat.parent.name))
-    return found
-
-
 def test_a_flight_that_cannot_start_raises_in_the_run_and_leaves_no_process(tmp_path):
     s = scenario_io.from_dict({"hold": {"speed_kias": 40.0}})
-    before = children()
+    before = children(os.getpid())
     with pytest.raises(FlightError):
         execute(s, tmp_path / "slow.mcap", concurrent=True)
-    assert children() == before  # the flying process ended and was reaped
+    assert children(os.getpid()) == before  # the flying process ended and was reaped
 
 
 def _slices(truth: Truth, cuts: list[int]) -> list[Truth]:

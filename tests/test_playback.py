@@ -21,6 +21,7 @@ import pyarrow as pa
 import pytest
 import rerun as rr
 from support.kinematic import LEG_S, SPEED_KT, racetrack_ne_m
+from support.processes import children, ended
 from support.synthetic import write_racetrack_log
 
 from imu_emulator import earth, playback
@@ -425,30 +426,16 @@ def test_replay_web_serves_until_interrupted_and_cleans_up(flight):
     assert _listening_addresses(ports[0]) == set()
 
 
-def _children(pid: int) -> list[int]:
-    return [int(stat.parent.name) for stat in Path("/proc").glob("[0-9]*/stat")
-            if _stat_fields(stat)[1] == str(pid)]
-
-
-def _stat_fields(stat: Path) -> list[str]:
-    """(state, ppid) of /proc/PID/stat, [] once the process is gone."""
-    try:
-        return stat.read_text().rsplit(")", 1)[1].split()[:2]
-    except (OSError, IndexError):
-        return ["", ""]
-
-
 def test_a_replay_killed_outright_takes_its_viewer_server_with_it(flight):
     written, _, _, _ = flight
     process, _ = _serving_replay(written.path, free_ports(2))
     try:
-        (server,) = _children(process.pid)
+        (server,) = children(process.pid)
         process.kill()  # SIGKILL: no handler of the replay runs
         process.wait()
-        stat = Path(f"/proc/{server}/stat")
         deadline = time.monotonic() + 20.0
-        while _stat_fields(stat)[0] not in ("", "Z", "X") and time.monotonic() < deadline:
+        while not ended(server) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert _stat_fields(stat)[0] in ("", "Z", "X"), f"viewer server {server} still runs"
+        assert ended(server), f"viewer server {server} still runs"
     finally:
         process.kill()

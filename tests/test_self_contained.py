@@ -12,7 +12,7 @@ SUFFIXES = {".py", ".toml", ".md"}
 OUTSIDE_REFERENCE = re.compile(
     r"(\.\./shared|DESIGN\.md|FACTS\.md|STYLE\.md|[Ii]ssues? #?[0-9]+\b)")
 ARCHITECTURE = ROOT / "docs" / "architecture.md"
-MODULE_PATH = re.compile(r"\bimu_emulator/[\w/]*\w(?:\.py)?")
+MODULE_PATH = re.compile(r"\bimu_emulator/[\w/]*\w(?:\.py|\.cpp)?")
 
 
 def outside_references(files: list[Path]) -> list[str]:

@@ -6,7 +6,9 @@ is the ``flight`` block of summary.json.
 
 Modules: ``truth`` (``Truth`` and ``FlightEvent``, the shared contract) and ``flown``
 (``Flight``), plain values that import nothing of JSBSim; ``fdm`` (the JSBSim adapter: stock
-aircraft plus autopilot, trim, truth recorder), ``session`` (``fly``: the flying loop),
+aircraft plus autopilot, trim, truth recorder), ``native_steps`` (its stepping loop in C++),
+``flying`` (``fly_rows``: the flying loop, no numba), ``session`` (``fly``: the rows assembled
+into a Truth),
 ``vnav`` (the approach's vertical commands), ``hold`` (racetrack geometry), ``path`` (lines,
 arcs, Dubins joins), ``plan`` (entries and the whole timeline as a ground path), ``guidance``
 (LNAV), ``approach`` (the RNAV approach after the hold and its vertical path), ``summary`` and

@@ -55,7 +55,7 @@ import os
 import struct
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
@@ -63,9 +63,7 @@ import numpy as np
 
 from imu_emulator.aircraft_settings import AUTOPILOT_XML, AircraftSettings
 from imu_emulator.errors import FlightError
-from imu_emulator.flight._kernels import truth_frames
 from imu_emulator.flight.native_steps import NativeLoopError, NativeSteps
-from imu_emulator.flight.truth import Truth
 from imu_emulator.units import FT_TO_M, RAD_TO_DEG
 
 # JSBSim enumerations (FGPropagate::eIntegrateType, FGWinds::tType).
@@ -348,48 +346,9 @@ class TruthRecorder:
                 np.frombuffer(self._slow, dtype=float).reshape(-1, 1 + len(SLOW_PROPERTIES)))
 
 
-def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: str, *,
-                   first_row: int = 0) -> Truth:
-    """Truth in SI from recorded rows (see :class:`TruthRecorder`): ``fast`` holds the rows
-    ``first_row, first_row + 1, ...`` of the table, ``slow`` the slow samples around them.
-
-    The slow columns are interpolated linearly to the rows. The SI vectors, the geodetic
-    position, NED velocity and ``q_ib = q_ie(epa) q_en(lat, lon) q_nb`` come from
-    :func:`imu_emulator.flight._kernels.truth_frames` in one pass over the rows; ``q_nb`` from
-    JSBSim's Euler angles, which are relative to the geodetic local frame (integrating the
-    rates confirms it).
-    """
-    rows = np.arange(first_row, first_row + fast.shape[0], dtype=float)
-    c = {name: np.interp(rows, slow[:, 0], slow[:, i]) for name, i in SLOW_COL.items()}
-    epa = c["position/epa-rad"]
-    r_i, v_i, w_ib_b, f_b, lat, lon, alt, v_n, q_nb, q_ib = truth_frames(
-        fast, ROW_COLUMNS, epa)
-    return Truth(
-        time_s=rows * dt_s,
-        lat_rad=lat, lon_rad=lon, alt_m=alt, v_n=v_n, q_nb=q_nb, r_i=r_i, v_i=v_i, q_ib=q_ib,
-        epa_rad=epa, w_ib_b=w_ib_b, f_b=f_b,
-        pressure_altitude_m=c["atmosphere/pressure-altitude"] * FT_TO_M,
-        tas_mps=c["velocities/vtrue-fps"] * FT_TO_M,
-        kias=c["velocities/vc-kts"],
-        dt_s=float(dt_s),
-        epoch_utc=epoch_utc,
-    )
-
-
-def join_truth(parts: list[Truth]) -> Truth:
-    """Consecutive truth parts as one Truth (each part's quaternions already sign-continuous
-    with the previous part's)."""
-    if len(parts) == 1:
-        return parts[0]
-    arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
-              for f in fields(Truth) if f.name not in ("dt_s", "epoch_utc")}
-    return Truth(**arrays, dt_s=parts[0].dt_s, epoch_utc=parts[0].epoch_utc)
-
-
 def true_airspeed_mps(fdm: jsbsim.FGFDMExec) -> float:
     return fdm["velocities/vtrue-fps"] * FT_TO_M
 
 
-__all__ = ["open_fdm", "InitialState", "trim_and_engage",
-           "TruthRecorder", "assemble_truth", "join_truth", "property_nodes", "FAST_PROPERTIES",
-           "SLOW_PROPERTIES", "true_airspeed_mps"]
+__all__ = ["open_fdm", "InitialState", "trim_and_engage", "TruthRecorder", "property_nodes",
+           "FAST_PROPERTIES", "SLOW_PROPERTIES", "true_airspeed_mps"]

@@ -19,8 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imu_emulator import earth
-from imu_emulator.flight._kernels import local_ne
+from imu_emulator import wgs84
 
 # FAA entry sectors, by the arrival course relative to the inbound course, measured toward
 # the holding side (AIM 5-3-8 figure 5-3-4, the 70-degree line): direct 180 deg, teardrop
@@ -74,15 +73,19 @@ class HoldGeometry:
         return 1 if self.turn == "right" else -1
 
     def _fix_frame(self) -> tuple[np.ndarray, np.ndarray]:
-        r_fix = np.array(earth.geodetic_to_ecef(self.fix_lat_rad, self.fix_lon_rad,
+        r_fix = np.array(wgs84.geodetic_to_ecef(self.fix_lat_rad, self.fix_lon_rad,
                                                 self.fix_alt_m))
-        return r_fix, earth.C_en(np.array(self.fix_lat_rad), np.array(self.fix_lon_rad))
+        return r_fix, wgs84.C_en(np.array(self.fix_lat_rad), np.array(self.fix_lon_rad))
 
     def local_ne(self, lat_rad: np.ndarray, lon_rad: np.ndarray,
                  alt_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """North and east metres about the fix of geodetic positions, arrays of shape (n,)
         (one numba pass, :func:`imu_emulator.flight._kernels.local_ne`: 26 -> 12 ms for a
         default hold's 240k rows against the array form, same values)."""
+        # numba, imported when first needed: the flight plans with this class, and the flying
+        # process imports no JIT
+        from imu_emulator.flight._kernels import local_ne
+
         r_fix, C_en = self._fix_frame()
         lat, lon, alt = (np.ascontiguousarray(x, dtype=float).ravel()
                          for x in (lat_rad, lon_rad, alt_m))
@@ -93,7 +96,7 @@ class HoldGeometry:
         """Latitude and longitude (rad) of a point of the local plane, inverse of
         :meth:`local_ne` at the fix altitude."""
         r_fix, C_en = self._fix_frame()
-        lat, lon, _ = earth.ecef_to_geodetic(*(r_fix + C_en @ np.array([north_m, east_m, 0.0])))
+        lat, lon, _ = wgs84.ecef_to_geodetic(*(r_fix + C_en @ np.array([north_m, east_m, 0.0])))
         return float(lat), float(lon)
 
     def to_hold_frame(self, north_m: np.ndarray,

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from imu_emulator import earth
+from imu_emulator import wgs84
 from imu_emulator.aircraft_settings import load_aircraft_settings
 from imu_emulator.flight.approach import approach_pieces
 from imu_emulator.flight.hold import HoldGeometry, entry_kind
@@ -192,7 +192,7 @@ def plan_flight(scenario: Scenario, tas_mps: float, bank_margin_rad: float) -> F
     side = 1 if h.turn == "right" else -1
     lat, lon = h.fix_lat_deg * DEG_TO_RAD, h.fix_lon_deg * DEG_TO_RAD
     alt_m = h.altitude_ft * FT_TO_M
-    g = earth.gravity_n(lat, alt_m)[2]
+    g = wgs84.gravity_n(lat, alt_m)[2]
     R = design_turn_radius_m(tas_mps, math.hypot(*wind), h.turn_rate_dps * DEG_TO_RAD,
                              h.max_bank_deg * DEG_TO_RAD, bank_margin_rad, g)
     L = ground_speed_mps(course, tas_mps, wind) * h.leg_time_s
