@@ -50,4 +50,4 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache $(NATIVE)
+	rm -rf $(VENV) runs .pytest_cache $(NATIVE) imu_emulator/__pycache__/numba

@@ -19,7 +19,6 @@ from support import synthetic
 from imu_emulator import __version__
 from imu_emulator.cli import EXIT_BAD_INPUT, main
 from imu_emulator.flight.truth import FlightEvent
-from imu_emulator.numba_cache import cache_dir
 from imu_emulator.record import LogWriter, package_versions
 
 REPO = Path(__file__).resolve().parents[1]
@@ -153,16 +152,6 @@ def test_info_names_the_error_event_of_a_run_that_ended_early(tmp_path):
     first = done.stdout.splitlines()[0]
     assert first == f"{path}: file closed, run ended early: error:interrupted at 12.500 s"
     assert "complete" not in first
-
-
-def test_numba_cache_moves_to_a_user_folder_when_the_install_is_not_writable(tmp_path):
-    # /sys takes no new file even from root: an install the user cannot write to
-    assert cache_dir(Path("/sys"), {"HOME": str(tmp_path)}) == (
-        tmp_path / ".cache" / "imu-emulator" / f"numba-{os.getuid()}")
-    assert cache_dir(Path("/sys"), {"XDG_CACHE_HOME": str(tmp_path / "x")}) == (
-        tmp_path / "x" / "imu-emulator" / f"numba-{os.getuid()}")
-    assert cache_dir(tmp_path, {}) is None  # a writable install keeps numba's default
-    assert cache_dir(Path("/sys"), {"NUMBA_CACHE_DIR": "/elsewhere"}) is None
 
 
 def test_replay_web_stopped_by_sigterm_stops_its_viewer_and_removes_its_recording(tmp_path):
