@@ -83,8 +83,10 @@ def main() -> None:
     print("  timeline (last run, s from the first JSBSim step):")
     for stage, (start, end) in timeline.items():
         print(f"    {stage:<10} {start:7.2f} .. {end:7.2f}")
-    before_fork = run_s[-1] - (timeline["run"][1] - timeline["run"][0])
-    print(f"  before the fork (last run: start-up, imports, validation): {before_fork:.2f} s")
+    startup, run_span = timeline["startup"], timeline["run"]
+    print(f"  before the fork (last run: interpreter, imports, validation, lock): "
+          f"{startup[1] - startup[0]:.2f} s; after the log closed (summary, table, exit): "
+          f"{run_s[-1] - (run_span[1] - startup[0]):.2f} s")
     tail = timeline["run"][1] - timeline["jsbsim"][1]
     print(f"  after the last JSBSim step: {tail:.2f} s; truth logged while flying: "
           f"{timeline['truth_log'][1] - timeline['truth_log'][0]:.2f} s span")

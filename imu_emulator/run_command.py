@@ -9,8 +9,10 @@ partial names (:mod:`.run_files`).
 """
 
 import ctypes
+import os
 import platform
 import sys
+import time
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -34,6 +36,10 @@ def run_scenario(s: Scenario, *, out_dir: str, progress: bool, rerun: str | None
 
             result = run.execute(s, files.partial_log, progress=progress, flying=flying,
                                  concurrent=flying is not None)
+        if flying is not None and "run" in result.timeline:  # (the run's span starts at the fork)
+            forked = result.timeline["run"][0]
+            result.timeline["startup"] = [
+                round(forked - (flying.started_s - process_start_s()), 4), forked]
         status = run.finish(result, files, rerun)
         late = stopping.received()
         if late is not None and result.error is None:  # after the last stage: all is written
@@ -41,6 +47,14 @@ def run_scenario(s: Scenario, *, out_dir: str, progress: bool, rerun: str | None
                   file=sys.stderr)
             return late.exit_status
         return status
+
+
+def process_start_s() -> float:
+    """``time.monotonic()`` when this process started, to a clock tick (10 ms): its start in
+    clock ticks after boot (``/proc/self/stat`` field 22, proc(5)) against CLOCK_BOOTTIME."""
+    ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
+    age_s = time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK")
+    return time.monotonic() - age_s
 
 
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # mallopt(3) parameters (glibc malloc.h)

@@ -1,7 +1,9 @@
 """imu-emulator run's process setup (the run itself: tests/test_run.py, tests/test_pipeline.py)."""
 
+import json
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -36,3 +38,22 @@ def test_freed_arrays_are_reused_not_mapped_afresh():
     fresh, reused = minor_faults("fresh"), minor_faults("reuse")
     assert fresh > 50 * 2048 * 0.9
     assert reused < fresh / 20
+
+
+def test_the_process_start_is_when_the_process_was_started():
+    """Against the clock of the process that starts it: /proc's start tick, not the module's
+    import or the call."""
+    code = ("import time; time.sleep(0.3); from imu_emulator.run_command import process_start_s;"
+            " print(repr(process_start_s()))")
+    before = time.monotonic()
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    started = float(out)
+    assert before - 0.02 <= started <= before + 0.25, (started - before)
+
+
+def test_the_summary_timeline_starts_with_the_process(short_log):
+    line = json.loads((short_log / "short.summary.json").read_text())["timing"]["timeline"]
+    start, forked = line["startup"]
+    assert forked == line["run"][0] < 0.0  # forked before the first JSBSim step
+    assert start < forked  # the interpreter, imports and validation came first
