@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 
 from imu_emulator import scenario, scenario_schema
-from imu_emulator.flight import native_steps
+from imu_emulator.flight import flying, native_steps
+from imu_emulator.flight.fdm import TruthRecorder, property_nodes
 from imu_emulator.flight.flying import prepare_flight
 from imu_emulator.flight.session import fly
 
@@ -52,6 +53,54 @@ def bare_native(sc: scenario_schema.Scenario, steps: int) -> tuple[float, float]
     wall, cpu, _ = timed(lambda: record_steps(exec_pointer, None, 0, steps, None,
                                               ctypes.byref(done)))
     assert done.value == steps
+    return wall, cpu
+
+
+COMMANDS = ("ap/roll-cmd-rad", "ap/altitude-cmd-ft", "ap/hdot-ff-fps", "ap/kcas-cmd-kt")
+
+
+def flown_commands(sc: scenario_schema.Scenario) -> tuple[list[tuple[float, ...]], float]:
+    """The autopilot commands in force over each guidance update of ``fly_rows(sc)`` (read at
+    the start of each update's steps) and the flight's last ECI x (ft)."""
+    commands: list[tuple[float, ...]] = []
+
+    class Snooping(TruthRecorder):
+        def __init__(self, fdm, *args, **kwargs) -> None:
+            super().__init__(fdm, *args, **kwargs)
+            self._commands = property_nodes(fdm, COMMANDS)
+
+        def advance(self, steps: int) -> None:
+            commands.append(tuple(n.get_double_value() for n in self._commands))
+            super().advance(steps)
+
+    flying.TruthRecorder = Snooping
+    try:
+        rows: list = []
+        flying.fly_rows(sc, None, lambda part, events: rows.append(part))
+    finally:
+        flying.TruthRecorder = TruthRecorder
+    return commands, float(rows[-1].fast[-1, 0])
+
+
+def bare_same_flight(sc: scenario_schema.Scenario, commands: list[tuple[float, ...]],
+                     last_x_ft: float) -> tuple[float, float]:
+    """Wall and CPU seconds of JSBSim flying the same hold from C++ with the commands the
+    guidance gave, set between the updates' steps (no guidance, no reads): JSBSim's own work
+    for this flight. The flight must end where ``fly_rows`` ended, bit for bit."""
+    fdm, _, _ = prepare_flight(sc)
+    nodes = property_nodes(fdm, COMMANDS)
+    steps = max(1, round(sc.flight.rate_hz / scenario_schema.GUIDANCE_HZ))
+    exec_pointer, done = native_steps.exec_pointer(fdm), ctypes.c_long(0)
+    record_steps = native_steps.load().record_steps
+
+    def loop() -> None:
+        for values in commands:
+            for node, value in zip(nodes, values, strict=True):
+                node.set_double_value(value)
+            record_steps(exec_pointer, None, 0, steps, None, ctypes.byref(done))
+
+    wall, cpu, _ = timed(loop)
+    assert fdm["position/eci-x-ft"] == last_x_ft, "not the same flight"
     return wall, cpu
 
 

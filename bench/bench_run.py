@@ -7,6 +7,11 @@ in its own process against in turn with the log in this one: what the overlap ga
 same load). ``--fresh`` adds one run with numba compiling from nothing (``NUMBA_CACHE_DIR``
 an empty folder), as on a fresh clone.
 
+Three references, each best of the repeats: the bare ``fdm.run()`` loop from Python on the
+trimmed model (straight flight: the target's reference), the same steps of ``FGFDMExec::Run()``
+from C++, and JSBSim flying this very hold from C++ with the commands the guidance gave (the
+run's own flight, bit for bit: JSBSim's work in turns and on the approach included).
+
 Targets: ratio <= 1.5 (goal 1.3); log <= 30 MB per flight hour at 100 Hz.
 
     .venv/bin/python bench/bench_run.py [--repeat N] [--paths] [--fresh]
@@ -21,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_flight import DEFAULT, bare, bare_native
+from bench_flight import DEFAULT, bare, bare_native, bare_same_flight, flown_commands
 
 from imu_emulator import scenario
 from imu_emulator.run import execute
@@ -51,7 +56,8 @@ def main() -> None:
     print(f"load average before:    {load_average()}")
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
-        run_s, bare_s, bare_cpu_s, flight_cpu_s, native_s = [], [], [], [], []
+        run_s, bare_s, bare_cpu_s, flight_cpu_s, native_s, same_s = [], [], [], [], [], []
+        commands, last_x_ft = flown_commands(sc)
         for _ in range(args.repeat):
             run_s.append(time_run(out))
             doc = json.loads((out / "default.summary.json").read_text())
@@ -61,6 +67,7 @@ def main() -> None:
             bare_s.append(wall)
             bare_cpu_s.append(cpu)
             native_s.append(bare_native(sc, steps)[0])
+            same_s.append(bare_same_flight(sc, commands, last_x_ft)[0])
         size_mb = (out / "default.mcap").stat().st_size / 1e6
         paths: dict[bool, list[float]] = {True: [], False: []}
         for _ in range(args.repeat if args.paths else 0):
@@ -98,6 +105,8 @@ def main() -> None:
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
     print(f"  bare Run() from C++:  {min(native_s):6.2f} s wall (JSBSim alone, no interpreter): "
           f"ratio run / it {best_run / min(native_s):.2f}")
+    print(f"  the same hold, C++:   {min(same_s):6.2f} s wall (JSBSim flying this flight with "
+          f"the guidance's recorded commands): ratio run / it {best_run / min(same_s):.2f}")
     if args.paths:
         piped, serial = min(paths[True]), min(paths[False])
         print(f"  execute() in-process: flight in its own process {piped:.2f} s, in turn "
