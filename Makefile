@@ -22,7 +22,8 @@ $(STAMP): pyproject.toml
 # the flight's stepping loop in C++ (imu_emulator/flight/native_steps.py), linked against the
 # installed jsbsim's extension module; the Python loop runs where it is absent
 $(NATIVE): imu_emulator/flight/native_steps.cpp $(STAMP)
-	@command -v g++ >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq g++ >/dev/null
+	@command -v g++ >/dev/null || { apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq g++ >/dev/null; }
 	$(eval JSBSIM_DIR := $(shell $(PY) -c "import jsbsim, os; print(os.path.dirname(jsbsim.__file__))"))
 	g++ -O2 -shared -fPIC -o $@ $< -L$(JSBSIM_DIR) -l:_jsbsim.so -Wl,-rpath,$(JSBSIM_DIR)
 

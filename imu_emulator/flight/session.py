@@ -25,8 +25,9 @@ TRUTH_COLUMNS = tuple(f.name for f in fields(Truth) if f.name not in ("dt_s", "e
 
 def assemble_truth(fast: np.ndarray, slow: np.ndarray, dt_s: float, epoch_utc: str, *,
                    first_row: int = 0) -> Truth:
-    """Truth in SI from recorded rows (see :class:`TruthRecorder`): ``fast`` holds the rows
-    ``first_row, first_row + 1, ...`` of the table, ``slow`` the slow samples around them.
+    """Truth in SI from recorded rows (see :class:`~imu_emulator.flight.fdm.TruthRecorder`):
+    ``fast`` holds the rows ``first_row, first_row + 1, ...`` of the table, ``slow`` the slow
+    samples around them.
 
     The slow columns are interpolated linearly to the rows. The SI vectors, the geodetic
     position, NED velocity and ``q_ib = q_ie(epa) q_en(lat, lon) q_nb`` come from
