@@ -20,6 +20,7 @@ Targets: ratio <= 1.5 (goal 1.3); log <= 30 MB per flight hour at 100 Hz.
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -103,6 +104,11 @@ def main() -> None:
           f"{min(flight_cpu_s) / min(bare_cpu_s):.2f} (best of each); the jsbsim span beyond "
           f"the flying CPU is time it waited for a core")
     print(f"  ratio run / bare:     {best_run / best_bare:6.2f}   (target <= 1.5, goal 1.3)")
+    # each run against the bare loop timed right after it: less of the host's drift between
+    # minutes than the two bests, which may come from different minutes
+    paired = sorted(r / b for r, b in zip(run_s, bare_s, strict=True))
+    print(f"  paired, run / the bare loop after it: median {statistics.median(paired):.2f} "
+          f"({', '.join(f'{r:.2f}' for r in paired)})")
     print(f"  bare Run() from C++:  {min(native_s):6.2f} s wall (JSBSim alone, no interpreter): "
           f"ratio run / it {best_run / min(native_s):.2f}")
     print(f"  the same hold, C++:   {min(same_s):6.2f} s wall (JSBSim flying this flight with "
