@@ -30,6 +30,6 @@ Reference: Farrell, Anoll, McConkey, "IMU Coast: Not a Silver Bullet", ION AM 19
 
 __version__ = "0.1.0"
 
-from imu_emulator.numba_cache import use_user_cache_if_needed  # noqa: E402
+from imu_emulator.numba_cache import use_digest_cache  # noqa: E402
 
-use_user_cache_if_needed()  # before any module imports numba
+use_digest_cache()  # before any module imports numba

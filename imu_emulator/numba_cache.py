@@ -114,7 +114,7 @@ def _prune(root: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def use_user_cache_if_needed() -> None:
+def use_digest_cache() -> None:
     """Set ``NUMBA_CACHE_DIR`` for this process (see the module's docstring)."""
     folder = cache_dir(PACKAGE_DIR, os.environ)
     if folder is not None:

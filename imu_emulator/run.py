@@ -122,14 +122,16 @@ class _Clock:
 
 
 def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
-            concurrent: bool | None = None, flying: FlyingProcess | None = None) -> RunResult:
+            concurrent: bool | None = None, flying: FlyingProcess | None = None,
+            process_started_s: float | None = None) -> RunResult:
     """Run every stage of a validated scenario, writing the log as they go.
 
     The flight runs in a process of its own (:mod:`imu_emulator.flying_process`) when
     ``concurrent`` (default: when a second core is there), so the truth assembly and the log
     work beside JSBSim; in this process otherwise. Both give the same log byte for byte.
     ``flying``: that process, started already by the caller (the flight of ``s``; this run
-    takes it over and ends it).
+    takes it over and ends it). ``process_started_s``: ``time.monotonic()`` at the process's
+    start, for the timeline's ``startup`` span (from it to the run's start).
 
     Ctrl-C (or a :class:`~imu_emulator.stopping.Stopped` signal) at any stage ends the run with
     ``result.error`` ``"interrupted"`` (``"terminated"``) and a closed log ending in that
@@ -140,6 +142,8 @@ def execute(s: Scenario, mcap_path: Path, *, progress: bool = False,
     if flying is None and (has_second_core() if concurrent is None else concurrent):
         flying = FlyingProcess(s, progress)
     clock = _Clock(result.timing, None if flying is None else flying.started_s)
+    if process_started_s is not None:
+        clock.span("startup", process_started_s, clock.start)
     t = time.monotonic()
     try:
         with LogWriter(mcap_path, scenario_toml=scenario_io.to_toml(s), seed=s.seed,

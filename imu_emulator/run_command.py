@@ -35,11 +35,8 @@ def run_scenario(s: Scenario, *, out_dir: str, progress: bool, rerun: str | None
             from imu_emulator import run  # the stages, imported while the aircraft flies
 
             result = run.execute(s, files.partial_log, progress=progress, flying=flying,
-                                 concurrent=flying is not None)
-        if flying is not None and "run" in result.timeline:  # (the run's span starts at the fork)
-            forked = result.timeline["run"][0]
-            result.timeline["startup"] = [
-                round(forked - (flying.started_s - process_start_s()), 4), forked]
+                                 concurrent=flying is not None,
+                                 process_started_s=process_start_s())
         status = run.finish(result, files, rerun)
         late = stopping.received()
         if late is not None and result.error is None:  # after the last stage: all is written

@@ -26,7 +26,6 @@ wrappers' own reads.
 from __future__ import annotations
 
 import ctypes
-import math
 from pathlib import Path
 
 import jsbsim
@@ -54,7 +53,7 @@ def load() -> ctypes.CDLL:
     if _library is None:
         if jsbsim.__version__ != JSBSIM_VERSION:
             raise NativeLoopError(f"jsbsim {jsbsim.__version__}, the layout checked is "
-                              f"{JSBSIM_VERSION}'s")
+                                  f"{JSBSIM_VERSION}'s")
         if not LIBRARY.is_file():
             raise NativeLoopError(f"{LIBRARY.name} not built (make install)")
         try:
@@ -114,9 +113,7 @@ class NativeSteps:
         self.recorded = ctypes.c_long(0)
         row = np.empty(self._width)
         self._library.read_nodes(self._nodes, self._width, row.ctypes.data)
-        wrapped = [n.get_double_value() for n in nodes]
-        if not all(a == b or (math.isnan(a) and math.isnan(b))
-                   for a, b in zip(row.tolist(), wrapped, strict=True)):
+        if not np.array_equal(row, [n.get_double_value() for n in nodes], equal_nan=True):
             raise NativeLoopError("the nodes read through their pointers differ from the wrappers")
 
     def record(self, rows: np.ndarray, steps: int) -> None:
